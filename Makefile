@@ -1,0 +1,33 @@
+# uvtool developer entry points. `make demo` and `make test` work on a fresh clone.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: demo test bench clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+
+$(STAMP): $(BIN)/python pyproject.toml
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	mkdir -p out
+	$(BIN)/python sample_meshes/generate.py --check
+	$(BIN)/uvtool unwrap sample_meshes/bumpy-disk.obj -o out/bumpy-disk-slim.obj --method slim --report out/bumpy-disk-slim.json
+	$(BIN)/uvtool unwrap sample_meshes/bumpy-disk.obj -o out/bumpy-disk-lscm.ply --method lscm --report out/bumpy-disk-lscm.json
+	$(BIN)/uvtool stats out/bumpy-disk-slim.obj
+	@echo "demo outputs written to out/"
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/solvers.py
+	$(BIN)/python benchmarks/unwrap_disk.py
+
+clean:
+	rm -rf out .pytest_cache

@@ -1,0 +1,103 @@
+import os
+
+import numpy as np
+import pytest
+
+from uvtool import synthetic
+from uvtool.errors import InputError
+from uvtool.io import clean_mesh, read_mesh, write_json, write_obj, write_ply
+from uvtool.io.write import atomic_write
+
+from conftest import shared_mesh
+
+
+def test_spot_keeps_its_positions(tmp_path):
+    m = read_mesh(shared_mesh("closed/spot.obj"))
+    assert m.V.shape == (11533, 3) and m.F.shape == (23062, 3)
+    # the first vertex as written in the file
+    with open(shared_mesh("closed/spot.obj")) as fh:
+        first = next(line for line in fh if line.startswith("v "))
+    assert np.array_equal(m.V[0], np.array(first.split()[1:4], dtype=float))
+
+
+def test_obj_roundtrip_is_exact_with_seams(tmp_path):
+    V = np.random.default_rng(0).random((4, 3)) * 1e3 + 1 / 3
+    F = np.array([[0, 1, 2], [0, 2, 3]])
+    UV = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.5]], dtype=float)
+    FUV = np.array([[0, 1, 2], [4, 2, 3]])  # vertex 0 has two UVs: a seam
+    p = tmp_path / "m.obj"
+    write_obj(p, V, F, UV, FUV)
+    m = read_mesh(p, with_uv=True)
+    assert np.array_equal(m.V, V) and np.array_equal(m.F, F)
+    assert np.allclose(m.UV[m.FUV], UV[FUV])
+
+
+def test_ply_roundtrip_per_vertex_and_per_corner(tmp_path):
+    import trimesh
+
+    V, F = synthetic.planar_disk(rings=3)
+    UV = V[:, :2] * 0.5 + 0.5
+    p = tmp_path / "a.ply"
+    write_ply(p, V, F, UV)
+    m = read_mesh(p, with_uv=True)
+    assert np.array_equal(m.V, V) and np.array_equal(m.F, F) and np.allclose(m.UV, UV)
+    FUV = np.arange(3 * len(F)).reshape(-1, 3)
+    write_ply(tmp_path / "b.ply", V, F, UV[F].reshape(-1, 2), FUV)
+    raw = trimesh.exchange.ply.load_ply(open(tmp_path / "b.ply", "rb"), prefer_color=None)
+    assert raw["vertices"].shape == V.shape
+
+
+@pytest.mark.parametrize("content, message", [
+    (b"", "file is empty"),
+    (b"v 0 0 0\nv 1 0 0\nv 0 1 0\n", "no faces"),
+    (b"v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n", "non-finite"),
+    (bytes(range(256)) * 8, "binary data"),
+])
+def test_bad_files_raise_input_error(tmp_path, content, message):
+    p = tmp_path / "bad.obj"
+    p.write_bytes(content)
+    with pytest.raises(InputError, match=message):
+        read_mesh(p)
+
+
+def test_missing_and_unknown_format(tmp_path):
+    with pytest.raises(InputError, match="not found"):
+        read_mesh(tmp_path / "nope.obj")
+    (tmp_path / "x.xyz").write_text("hello")
+    with pytest.raises(InputError, match="unknown mesh format"):
+        read_mesh(tmp_path / "x.xyz")
+
+
+def test_stl_is_welded_in_first_occurrence_order(tmp_path):
+    import trimesh
+
+    V, F = synthetic.planar_disk(rings=3)
+    p = tmp_path / "d.stl"
+    trimesh.Trimesh(V, F, process=False).export(p)
+    m = read_mesh(p)
+    assert len(m.V) == len(V) and m.notes[0]["repair"] == "welded_stl_vertices"
+    assert np.allclose(m.V[m.F], V[F], atol=1e-6)  # STL stores float32
+
+
+def test_clean_mesh_keeps_vertex_order():
+    V, F = synthetic.planar_disk(rings=3)
+    V = np.vstack([V, [[5.0, 5, 5]]])  # unreferenced
+    F2 = np.vstack([F, F[:2], [[0, 0, 1]], [[0, 1, 1]]])  # duplicates, repeated index
+    c = clean_mesh(V, F2)
+    kinds = {r["repair"]: r["count"] for r in c.repairs}
+    assert kinds == {"dropped_faces_repeated_vertex": 2, "dropped_faces_duplicate": 2,
+                     "ignored_unreferenced_vertices": 1}
+    assert np.array_equal(c.vertex_ids, np.arange(len(V) - 1))
+    assert np.array_equal(c.F, F)
+
+
+def test_atomic_write_leaves_nothing_on_failure(tmp_path):
+    p = tmp_path / "out.json"
+    with pytest.raises(RuntimeError):
+        with atomic_write(p) as fh:
+            fh.write("partial")
+            raise RuntimeError("boom")
+    assert os.listdir(tmp_path) == []
+    with pytest.raises(ValueError):
+        write_json(p, {"x": float("nan")})
+    assert os.listdir(tmp_path) == []

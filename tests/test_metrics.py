@@ -1,0 +1,66 @@
+import numpy as np
+
+from uvtool import synthetic
+from uvtool.geometry import closest_rotations, jacobians, local_gradients, singular_values_2x2, svd_2x2
+from uvtool.metrics import boundary_self_intersections, distortion_metrics
+
+
+def test_identity_map_of_planar_mesh_is_ideal():
+    V, F = synthetic.planar_disk(rings=6)
+    m = distortion_metrics(V, F, V[:, :2] * 3.0)  # uniform scale must not matter
+    assert np.isclose(m["stretch_l2"], 1) and np.isclose(m["stretch_linf"], 1)
+    assert np.isclose(m["conformal_mean"], 1) and np.isclose(m["area_distortion_max"], 1)
+    assert np.isclose(m["symmetric_dirichlet"], 4) and m["flipped"] == 0
+
+
+def test_anisotropic_scale_has_known_stretch():
+    V, F = synthetic.planar_disk(rings=6)
+    UV = V[:, :2] * [2.0, 0.5]  # area preserving, s1 = 2, s2 = 1/2
+    m = distortion_metrics(V, F, UV)
+    # Sander L2 of the inverse map (singular values 1/2, 2): sqrt((1/4 + 4)/2)
+    assert np.isclose(m["stretch_l2"], np.sqrt((0.25 + 4) / 2))
+    assert np.isclose(m["stretch_linf"], 2.0)
+    assert np.isclose(m["conformal_max"], 4.0)
+    assert np.isclose(m["symmetric_dirichlet"], 4 + 0.25 + 0.25 + 4)
+
+
+def test_flips_and_self_intersection_are_counted():
+    V, F = synthetic.planar_disk(rings=6)
+    UV = V[:, :2].copy()
+    UV[0] = [0.9, 0.0]  # drag the centre vertex: some faces fold over
+    m = distortion_metrics(V, F, UV)
+    assert m["flipped"] > 0
+    # a boundary vertex pulled across the disk makes the boundary cross itself
+    from uvtool.topology import boundary_loops
+
+    UV2 = V[:, :2].copy()
+    b = boundary_loops(F)[0]
+    UV2[b[0]] = -UV2[b[0]] * 2
+    assert boundary_self_intersections(UV2, F) > 0
+    assert boundary_self_intersections(V[:, :2], F) == 0
+
+
+def test_singular_values_match_numpy():
+    J = np.random.default_rng(3).standard_normal((500, 2, 2))
+    s1, s2 = singular_values_2x2(J)
+    ref = np.linalg.svd(J, compute_uv=False)
+    assert np.allclose(s1, ref[:, 0]) and np.allclose(np.abs(s2), ref[:, 1])
+    assert np.array_equal(s2 < 0, np.linalg.det(J) < 0)
+    U, s, Vt = svd_2x2(J)
+    assert np.allclose(U @ (s[:, :, None] * Vt), J)
+    R = closest_rotations(J)
+    # the closest rotation beats random rotations
+    t = np.random.default_rng(4).uniform(0, 2 * np.pi, len(J))
+    Rr = np.stack([np.stack([np.cos(t), -np.sin(t)], 1), np.stack([np.sin(t), np.cos(t)], 1)], 1)
+    assert np.all(((J - R) ** 2).sum((1, 2)) <= ((J - Rr) ** 2).sum((1, 2)) + 1e-12)
+
+
+def test_jacobian_of_known_linear_map():
+    V, F = synthetic.planar_disk(rings=4)
+    A = np.array([[1.0, 2.0], [-0.5, 3.0]])
+    G, area = local_gradients(V, F)
+    J = jacobians(G, V[:, :2] @ A.T, F)
+    # local frames are rotations of the plane, so singular values are A's
+    s1, s2 = singular_values_2x2(J)
+    ref = np.linalg.svd(A, compute_uv=False)
+    assert np.allclose(s1, ref[0]) and np.allclose(s2, ref[1])

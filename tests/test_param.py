@@ -1,0 +1,103 @@
+"""Parameterization methods against analytic ground truth."""
+
+import numpy as np
+import pytest
+
+from uvtool import synthetic
+from uvtool.metrics import distortion_metrics
+from uvtool.param import METHODS
+from uvtool.topology import boundary_loops
+
+
+def similarity_residual(X, Y):
+    """RMS residual of the best similarity (rotation, uniform scale, translation) taking X to Y."""
+    Xc, Yc = X - X.mean(0), Y - Y.mean(0)
+    # complex least squares: Y = a X + b with complex a
+    x = Xc[:, 0] + 1j * Xc[:, 1]
+    y = Yc[:, 0] + 1j * Yc[:, 1]
+    a = np.vdot(x, y) / np.vdot(x, x)
+    return np.sqrt(np.mean(np.abs(a * x - y) ** 2)) / np.sqrt(np.mean(np.abs(y) ** 2))
+
+
+@pytest.mark.parametrize("name", ["harmonic", "mean-value"])
+def test_planar_mesh_with_own_boundary_is_reproduced(name):
+    V, F = synthetic.planar_disk(rings=12, jitter=0.6)
+    loop = boundary_loops(F)[0]
+    UV = METHODS[name].func(V, F, boundary_uv=V[loop, :2], loop=loop)
+    assert np.abs(UV - V[:, :2]).max() < 1e-9
+
+
+def test_tutte_does_not_reproduce_a_planar_mesh():
+    V, F = synthetic.planar_disk(rings=12, jitter=0.6)
+    loop = boundary_loops(F)[0]
+    UV = METHODS["tutte"].func(V, F, boundary_uv=V[loop, :2], loop=loop)
+    assert np.abs(UV - V[:, :2]).max() > 1e-3
+
+
+@pytest.mark.parametrize("name", ["lscm", "dcp", "scp"])
+def test_conformal_methods_reproduce_planar_mesh_up_to_similarity(name):
+    V, F = synthetic.planar_disk(rings=10, jitter=0.6)
+    UV = METHODS[name].func(V, F)
+    assert similarity_residual(UV, V[:, :2]) < 1e-8
+
+
+def test_lscm_and_dcp_agree():
+    V, F = synthetic.bumpy_disk(rings=15)
+    a = METHODS["lscm"].func(V, F)
+    b = METHODS["dcp"].func(V, F)
+    assert np.abs(a - b).max() < 1e-8 * np.abs(a).max()
+
+
+@pytest.mark.parametrize("patch", ["cylinder", "cone"])
+@pytest.mark.parametrize("name", ["lscm", "arap", "slim", "scp", "dcp"])
+def test_developable_patch_unrolls_isometrically(patch, name):
+    V, F = synthetic.cylinder_patch(30, 15) if patch == "cylinder" else synthetic.cone_patch(30, 15)
+    UV = METHODS[name].func(V, F)
+    m = distortion_metrics(V, F, UV)
+    assert m["flipped"] == 0
+    assert abs(m["stretch_l2"] - 1) < 1e-3
+    if name in ("arap", "slim"):  # these are isometric, not just up to scale
+        assert abs(m["uv_area_ratio"] - 1) < 1e-3
+
+
+@pytest.mark.parametrize("name", sorted(METHODS))
+@pytest.mark.parametrize("boundary", ["circle", "square"])
+def test_every_method_gives_a_flip_free_map_of_a_bumpy_disk(name, boundary):
+    V, F = synthetic.bumpy_disk(rings=12, height=0.3)
+    opts = {"boundary": boundary} if "boundary" in METHODS[name].options else {}
+    UV = METHODS[name].func(V, F, **opts)
+    m = distortion_metrics(V, F, UV)
+    assert m["flipped"] == 0 and m["boundary_self_intersections"] == 0
+
+
+def test_slim_decreases_energy_and_never_flips():
+    from uvtool.param.slim import slim
+
+    V, F = synthetic.bumpy_disk(rings=15, height=0.5)
+    info = {}
+    UV = slim(V, F, iterations=15, info=info)
+    E = info["energy"]
+    assert all(b <= a for a, b in zip(E, E[1:])) and E[-1] < E[0]
+    assert distortion_metrics(V, F, UV)["flipped"] == 0
+
+
+def test_slim_exact_and_block_solves_reach_the_same_energy():
+    from uvtool.param.slim import slim
+
+    V, F = synthetic.bumpy_disk(rings=10, height=0.4)
+    ia, ib = {}, {}
+    slim(V, F, iterations=200, tol=1e-10, info=ia, solve="exact")
+    slim(V, F, iterations=200, tol=1e-10, info=ib, solve="block")
+    assert abs(ia["energy"][-1] - ib["energy"][-1]) < 1e-4 * ia["energy"][-1]
+
+
+def test_square_boundary_lands_on_the_square():
+    from uvtool.param.boundary import boundary_to_square
+
+    V, F = synthetic.planar_disk(rings=6)
+    loop = boundary_loops(F)[0]
+    P = boundary_to_square(V, loop)
+    on_edge = np.isclose(P, 0).any(axis=1) | np.isclose(P, 1).any(axis=1)
+    assert on_edge.all()
+    # counter-clockwise
+    assert np.sum(P[:, 0] * np.roll(P[:, 1], -1) - np.roll(P[:, 0], -1) * P[:, 1]) > 0

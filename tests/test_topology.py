@@ -1,0 +1,68 @@
+import numpy as np
+import pytest
+
+from uvtool import synthetic
+from uvtool.errors import TopologyError
+from uvtool.topology import edge_face_counts, boundary_loops, check_disk, connected_components, describe, euler_characteristic, orient_faces
+
+
+def test_disk_has_one_ccw_boundary_loop():
+    V, F = synthetic.planar_disk(rings=5)
+    loops = boundary_loops(F)
+    assert len(loops) == 1 and len(loops[0]) == 30
+    P = V[loops[0], :2]
+    signed = 0.5 * np.sum(P[:, 0] * np.roll(P[:, 1], -1) - np.roll(P[:, 0], -1) * P[:, 1])
+    assert signed > 0  # surface on the left: counter-clockwise
+    assert euler_characteristic(F) == 1
+
+
+def test_components_and_describe():
+    V, F = synthetic.planar_disk(rings=3)
+    F2 = np.vstack([F, F + len(V)])
+    count, labels = connected_components(F2)
+    assert count == 2 and labels[0] == 0 and labels[-1] == 1
+    d = describe(F2)
+    assert d["components"] == 2 and d["euler_characteristic"] == 2
+
+
+def test_orientation_repair_recovers_random_flips():
+    V, F = synthetic.bumpy_disk(rings=8)
+    rng = np.random.default_rng(1)
+    flip = rng.random(len(F)) < 0.4
+    flip[0] = False
+    Fb = F.copy()
+    Fb[flip] = Fb[flip][:, [0, 2, 1]]
+    Fo, flipped, ok = orient_faces(Fb)
+    assert ok and np.array_equal(flipped, flip) and np.array_equal(Fo, F)
+
+
+def test_moebius_strip_is_not_orientable():
+    n = 12
+    top, bot = np.arange(n), np.arange(n) + n
+    F = []
+    for i in range(n - 1):
+        F += [[top[i], bot[i], top[i + 1]], [top[i + 1], bot[i], bot[i + 1]]]
+    F += [[top[-1], bot[-1], bot[0]], [bot[0], bot[-1], top[0]]]  # glue with a half twist
+    _, _, ok = orient_faces(np.array(F))
+    assert not ok
+
+
+def test_check_disk_messages():
+    V, F = synthetic.planar_disk(rings=4)
+    with pytest.raises(TopologyError, match="2 connected components"):
+        check_disk(np.vstack([F, F + len(V)]))
+    # a third face on an interior edge makes it non-manifold
+    counts, E = edge_face_counts(F)
+    a, b = E[np.argmax(counts == 2)]
+    with pytest.raises(TopologyError, match="not edge-manifold: 1 edges"):
+        check_disk(np.vstack([F, [[a, b, len(V)]]]))
+    Fo, info = check_disk(F)
+    assert info["boundary_loops"] == 1 and info["genus"] == 0 and len(info["reoriented_faces"]) == 0
+
+
+def test_check_disk_rejects_closed_and_annulus():
+    V, F = synthetic.cylinder_patch(10, 5, angle=2 * np.pi)
+    # merge the seam of the full cylinder: columns 0 and 9 coincide -> annulus
+    F = np.where(F >= 9 * 5, F - 9 * 5, F)
+    with pytest.raises(TopologyError, match="2 boundary loops"):
+        check_disk(F)

@@ -1,0 +1,1 @@
+"""The click command-line interface. Thin: parses options, calls library functions."""

@@ -1,0 +1,37 @@
+"""Typed errors with the exit codes the CLI maps them to.
+
+Exit codes (documented in README):
+    0  success
+    1  processing failed (a solver did not converge, an internal error)
+    2  usage or input error (bad arguments, unreadable file, invalid or unsupported mesh)
+"""
+
+
+class UvtoolError(Exception):
+    """Base class: a message meant for the user, and an exit code."""
+
+    exit_code = 1
+
+    def __init__(self, message, path=None):
+        super().__init__(message)
+        self.message = message
+        self.path = None if path is None else str(path)
+
+    def __str__(self):
+        return f"{self.path}: {self.message}" if self.path else self.message
+
+
+class InputError(UvtoolError):
+    """The input file or mesh is invalid, unreadable or of an unsupported kind."""
+
+    exit_code = 2
+
+
+class TopologyError(InputError):
+    """The mesh is valid but its topology is not one the requested operation handles."""
+
+
+class ProcessingError(UvtoolError):
+    """The computation failed on a valid input (e.g. a factorization failed)."""
+
+    exit_code = 1

@@ -1,0 +1,121 @@
+"""Jacobians of piecewise-linear maps from a triangle mesh to the plane."""
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..operators.geometry import face_frames
+
+
+def local_gradients(V, F):
+    """Gradients of the three hat functions of each face, in the face's own 2D frame.
+
+    Parameters
+    ----------
+    V : (n, 2|3) float64
+    F : (m, 3) int64
+
+    Returns
+    -------
+    G : (m, 3, 2) float64
+        ``G[f, k]`` is the gradient of corner k's hat function (units 1/length).
+        Degenerate faces get zeros.
+    area : (m,) float64
+        Face areas.
+    """
+    X = face_frames(V, F)
+    # the frame puts corner 0 at the origin: columns of D are the edges from corner 0
+    a, b = X[:, 1, 0], X[:, 2, 0]
+    c = X[:, 2, 1]
+    det = a * c  # = twice the area
+    inv = np.divide(1.0, det, out=np.zeros_like(det), where=det > 0)
+    # inverse of D = [[a, b], [0, c]]: [[c, -b], [0, a]] / det; rows give grads of corners 1, 2
+    G = np.zeros((len(F), 3, 2))
+    G[:, 1, 0] = c * inv
+    G[:, 1, 1] = -b * inv
+    G[:, 2, 1] = a * inv
+    G[:, 0] = -(G[:, 1] + G[:, 2])
+    return G, 0.5 * det
+
+
+def jacobians(G, UV, F):
+    """Per-face Jacobian of the map to UV, (m, 2, 2): ``J[f] = sum_k UV[F[f,k]] G[f,k]^T``."""
+    return np.einsum("fki,fkj->fij", UV[F], G)
+
+
+def singular_values_2x2(J):
+    """Signed singular values of 2x2 matrices: s1 >= |s2|, s2 < 0 where det J < 0.
+
+    Parameters
+    ----------
+    J : (m, 2, 2)
+
+    Returns
+    -------
+    s1, s2 : (m,) float64
+    """
+    a, b, c, d = J[:, 0, 0], J[:, 0, 1], J[:, 1, 0], J[:, 1, 1]
+    # J = similarity [[E,-H],[H,E]] + anti-similarity [[F,G],[G,-F]]
+    E, Fh, Gh, H = (a + d) / 2, (a - d) / 2, (c + b) / 2, (c - b) / 2
+    Q, R = np.hypot(E, H), np.hypot(Fh, Gh)
+    return Q + R, Q - R
+
+
+def svd_2x2(J):
+    """Signed SVD of 2x2 matrices, ``J = U diag(s) Vt`` with U, Vt rotations.
+
+    ``s[:, 0] >= |s[:, 1]|``; ``s[:, 1] < 0`` exactly where ``det J < 0``.
+
+    Returns
+    -------
+    U : (m, 2, 2), s : (m, 2), Vt : (m, 2, 2)
+    """
+    a, b, c, d = J[:, 0, 0], J[:, 0, 1], J[:, 1, 0], J[:, 1, 1]
+    E, Fh, Gh, H = (a + d) / 2, (a - d) / 2, (c + b) / 2, (c - b) / 2
+    Q, R = np.hypot(E, H), np.hypot(Fh, Gh)
+    a1, a2 = np.arctan2(Gh, Fh), np.arctan2(H, E)
+    theta, phi = (a2 + a1) / 2, (a2 - a1) / 2
+    U = _rot(theta)
+    Vt = _rot(phi)
+    return U, np.stack([Q + R, Q - R], axis=1), Vt
+
+
+def _rot(angle):
+    c, s = np.cos(angle), np.sin(angle)
+    return np.stack([np.stack([c, -s], axis=1), np.stack([s, c], axis=1)], axis=1)
+
+
+def closest_rotations(J):
+    """Rotation nearest to each J in the Frobenius norm (the ARAP local step), (m, 2, 2).
+
+    In 2D it is the rotation by ``atan2(J10 - J01, J00 + J11)``: the rotation part of
+    J's similarity component.
+    """
+    return _rot(np.arctan2(J[:, 1, 0] - J[:, 0, 1], J[:, 0, 0] + J[:, 1, 1]))
+
+
+def assemble_scalar_stiffness(G, w, F, n):
+    """Assemble ``sum_f w_f * G_f G_f^T`` into an (n, n) matrix (COO triplets summed).
+
+    With ``w`` the face areas this is the cotangent stiffness S of the notes.
+    Returns (rows, cols, vals) triplets so callers can place blocks themselves.
+    """
+    K = np.einsum("fki,fli->fkl", G, G) * w[:, None, None]
+    rows = np.repeat(F, 3, axis=1).ravel()
+    cols = np.tile(F, (1, 3)).ravel()
+    return rows, cols, K.ravel()
+
+
+def assemble_rhs(G, T, w, F, n):
+    """Right-hand side of ``min sum_f w_f |J_f - T_f|^2`` over the UVs, (n, 2).
+
+    ``rhs[:, r] = sum_f w_f sum_k G_f,k . T_f[r]`` scattered to the face's corners.
+    """
+    # contribution of corner k of face f to coordinate r: w_f * <T_f[r, :], G_f[k, :]>
+    c = np.einsum("frj,fkj->fkr", T, G) * w[:, None, None]
+    idx = F.ravel()
+    return np.stack([np.bincount(idx, weights=c[:, :, r].ravel(), minlength=n) for r in (0, 1)], axis=1)
+
+
+def triplets_to_csr(rows, cols, vals, shape):
+    """Sum COO triplets into a csr matrix."""
+    return sp.coo_matrix((vals, (rows, cols)), shape=shape).tocsr()

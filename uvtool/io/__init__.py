@@ -1,0 +1,10 @@
+"""All file input and output: meshes through trimesh, atomic writes, validation and repair."""
+
+from .read import MeshData, read_mesh, MESH_FORMATS
+from .repair import clean_mesh, CleanMesh
+from .write import write_obj, write_ply, write_mesh, write_json, atomic_write
+
+__all__ = [
+    "MeshData", "read_mesh", "MESH_FORMATS", "clean_mesh", "CleanMesh",
+    "write_obj", "write_ply", "write_mesh", "write_json", "atomic_write",
+]

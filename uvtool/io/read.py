@@ -1,0 +1,156 @@
+"""Reading meshes through trimesh, keeping vertex order and count as in the file."""
+
+import os
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError
+
+#: extensions we read, mapped to trimesh's file type names
+MESH_FORMATS = {".obj": "obj", ".ply": "ply", ".off": "off", ".stl": "stl", ".glb": "glb", ".gltf": "gltf"}
+
+
+@dataclass
+class MeshData:
+    """A mesh as read from a file.
+
+    Attributes
+    ----------
+    V : (n, 3) float64
+        Vertex positions, in file order (for STL, three per facet as stored).
+    F : (m, 3) int64
+        Triangles (polygons fan-triangulated by trimesh).
+    UV : (k, 2) float64 or None
+        Texture coordinates, if the file has them.
+    FUV : (m, 3) int64 or None
+        Per-corner indices into UV.
+    path : str
+    notes : list of dict
+        What reading changed, e.g. welded STL vertices.
+    """
+
+    V: np.ndarray
+    F: np.ndarray
+    UV: np.ndarray = None
+    FUV: np.ndarray = None
+    path: str = ""
+    notes: list = field(default_factory=list)
+
+
+def _check_file(path):
+    if not os.path.exists(path):
+        raise InputError("file not found", path)
+    if os.path.isdir(path):
+        raise InputError("is a directory, not a mesh file", path)
+    if not os.access(path, os.R_OK):
+        raise InputError("file is not readable (permission denied)", path)
+    ext = os.path.splitext(path)[1].lower()
+    if ext not in MESH_FORMATS:
+        known = ", ".join(sorted(MESH_FORMATS))
+        raise InputError(f"unknown mesh format {ext or '(no extension)'!r}; expected one of {known}", path)
+    if os.path.getsize(path) == 0:
+        raise InputError("file is empty", path)
+    file_type = MESH_FORMATS[ext]
+    if file_type in ("obj", "off"):
+        with open(path, "rb") as fh:
+            if b"\x00" in fh.read(1 << 16):
+                raise InputError(f"not a text {file_type.upper()} file (it holds binary data)", path)
+    return file_type
+
+
+def _load(path, file_type, **kwargs):
+    import trimesh
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            loaded = trimesh.load(path, file_type=file_type, force="mesh", process=False, **kwargs)
+    except InputError:
+        raise
+    except Exception as exc:  # trimesh raises many kinds on malformed input
+        text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise InputError(f"cannot read {file_type.upper()} file: {text[:200]}", path) from None
+    if not hasattr(loaded, "faces") or loaded.faces is None or len(loaded.faces) == 0:
+        raise InputError("no faces in file", path)
+    return loaded
+
+
+def _corner_uvs_obj(path, F, V):
+    """Per-corner UVs of an OBJ, from trimesh's seam-splitting load (face order is kept)."""
+    split = _load(path, "obj")
+    uv = getattr(split.visual, "uv", None)
+    if uv is None or len(split.faces) != len(F):
+        return None, None
+    Fs = np.asarray(split.faces, dtype=np.int64)
+    Vs = np.asarray(split.vertices, dtype=np.float64)
+    if not np.allclose(Vs[Fs], V[F], rtol=0, atol=1e-12 * (1 + np.abs(V).max())):
+        return None, None
+    return np.asarray(uv, dtype=np.float64), Fs
+
+
+def read_mesh(path, with_uv=False):
+    """Read a triangle mesh, keeping its vertex order and count as in the file.
+
+    Parameters
+    ----------
+    path : str or path-like
+        OBJ, PLY, OFF, STL, GLB or glTF file.
+    with_uv : bool
+        Also read texture coordinates (per corner, so seams are kept).
+
+    Returns
+    -------
+    MeshData
+
+    Raises
+    ------
+    InputError
+        Missing, unreadable, empty or malformed file; unknown format; no faces;
+        non-finite coordinates; face indices out of range.
+    """
+    path = os.fspath(path)
+    file_type = _check_file(path)
+    kwargs = {"maintain_order": True} if file_type == "obj" else {}
+    mesh = _load(path, file_type, **kwargs)
+    V = np.asarray(mesh.vertices, dtype=np.float64)
+    F = np.asarray(mesh.faces)
+    if F.ndim != 2 or F.shape[1] != 3:
+        raise InputError("faces are not triangles", path)
+    F = F.astype(np.int64)
+    if len(V) == 0:
+        raise InputError("no vertices in file", path)
+    if F.min() < 0 or F.max() >= len(V):
+        raise InputError(f"face indices out of range (vertices: {len(V)}, max index: {int(F.max())})", path)
+    bad = ~np.isfinite(V).all(axis=1)
+    if bad.any():
+        raise InputError(f"{int(bad.sum())} vertices have non-finite coordinates (first: {int(np.argmax(bad))})", path)
+    data = MeshData(V=V, F=F, path=path)
+    if file_type == "stl":
+        _weld_stl(data)
+    if with_uv:
+        if file_type == "obj":
+            data.UV, data.FUV = _corner_uvs_obj(path, F, V)
+        else:
+            uv = getattr(mesh.visual, "uv", None)
+            if uv is not None and len(uv) == len(V):
+                data.UV, data.FUV = np.asarray(uv, dtype=np.float64), data.F.copy()
+    return data
+
+
+def _weld_stl(data):
+    """STL stores three vertices per facet; weld exact duplicates, first occurrence first."""
+    V, F = data.V, data.F
+    uniq, first, inv = np.unique(V, axis=0, return_index=True, return_inverse=True)
+    inv = inv.ravel()
+    if len(uniq) == len(V):
+        return
+    order = np.argsort(first)  # keep the order of first appearance
+    rank = np.empty(len(order), dtype=np.int64)
+    rank[order] = np.arange(len(order))
+    data.V = uniq[order]
+    data.F = rank[inv][F]
+    data.notes.append({"repair": "welded_stl_vertices", "count": int(len(V) - len(uniq)),
+                       "detail": f"STL facets share no vertices; {len(V)} corners welded to {len(uniq)} "
+                                 "positions (exact duplicates, first-occurrence order)"})

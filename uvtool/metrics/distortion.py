@@ -1,0 +1,161 @@
+"""Standard distortion measures of a surface-to-plane map.
+
+Notation: ``s1 >= s2`` are the singular values of the Jacobian of the map from
+the surface to UV (``s2 < 0`` where a face is flipped). The texture-to-surface
+map, which Sander et al. 2001 measure, has singular values ``1/s2 >= 1/s1``.
+"""
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..geometry import jacobians, local_gradients, singular_values_2x2
+from ..operators.geometry import doublearea, signed_doublearea_2d
+from ..topology import boundary_edges
+
+
+def face_singular_values(V, F, UV, FUV=None):
+    """Signed singular values of each face's Jacobian, and the face areas.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+    UV : (k, 2) float64
+    FUV : (m, 3) int64, optional
+        Per-corner UV indices (defaults to F).
+
+    Returns
+    -------
+    s1, s2 : (m,) float64
+        ``s1 >= |s2|``; ``s2 < 0`` for flipped faces.
+    area : (m,) float64
+        3D face areas.
+    """
+    FUV = F if FUV is None else FUV
+    G, area = local_gradients(V, F)
+    # Jacobian with corner UVs: sum_k UV[FUV[f, k]] G[f, k]^T
+    J = np.einsum("fki,fkj->fij", UV[FUV], G)
+    s1, s2 = singular_values_2x2(J)
+    return s1, s2, area
+
+
+def _segments_intersect(p1, p2, q1, q2):
+    """Proper or touching intersection test of segment pairs, vectorized."""
+
+    def orient(a, b, c):
+        return np.sign((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+
+    d1, d2 = orient(q1, q2, p1), orient(q1, q2, p2)
+    d3, d4 = orient(p1, p2, q1), orient(p1, p2, q2)
+    proper = (d1 * d2 < 0) & (d3 * d4 < 0)
+    colinear = (d1 == 0) & (d2 == 0) & (d3 == 0) & (d4 == 0)
+    if colinear.any():
+        lo = np.minimum(p1, p2)
+        hi = np.maximum(p1, p2)
+        qlo = np.minimum(q1, q2)
+        qhi = np.maximum(q1, q2)
+        overlap = np.all((lo <= qhi) & (qlo <= hi), axis=1)
+        proper |= colinear & overlap
+    return proper
+
+
+def boundary_self_intersections(UV, FUV):
+    """Number of pairs of UV boundary edges that cross (edges sharing a vertex excluded).
+
+    The boundary is that of the UV mesh (faces `FUV`), so seams count as
+    boundary. Candidate pairs come from a k-d tree on edge midpoints: two
+    segments that meet have midpoints no farther apart than the longest edge.
+    """
+    E = boundary_edges(FUV)
+    if len(E) < 3:
+        return 0
+    P, Q = UV[E[:, 0]], UV[E[:, 1]]
+    mid = 0.5 * (P + Q)
+    r = float(np.max(np.linalg.norm(Q - P, axis=1)))
+    pairs = cKDTree(mid).query_pairs(r * (1 + 1e-9), output_type="ndarray")
+    if len(pairs) == 0:
+        return 0
+    i, j = pairs[:, 0], pairs[:, 1]
+    share = (E[i, 0] == E[j, 0]) | (E[i, 0] == E[j, 1]) | (E[i, 1] == E[j, 0]) | (E[i, 1] == E[j, 1])
+    i, j = i[~share], j[~share]
+    return int(np.sum(_segments_intersect(P[i], Q[i], P[j], Q[j])))
+
+
+def _num(x):
+    """JSON-safe float: None for infinity/NaN (documented as 'unbounded')."""
+    x = float(x)
+    return x if np.isfinite(x) else None
+
+
+def distortion_metrics(V, F, UV, FUV=None, degenerate_tol=1e-12):
+    """All issue-2 metrics of a UV map, as a JSON-ready dict.
+
+    Faces with zero 3D area are skipped (counted as ``degenerate_3d``). A face of
+    positive 3D area whose UV image has (near) zero area is ``degenerate_uv``
+    and makes the texture-to-surface stretch unbounded (reported as null).
+
+    Keys
+    ----
+    faces, flipped, degenerate_3d, degenerate_uv, boundary_self_intersections,
+    stretch_l2, stretch_linf : Sander et al. 2001 stretch of the texture-to-surface
+        map, normalized by the total areas so a uniform scale of the UVs does not
+        change them (1 is ideal; for a map with ``s`` the singular values above,
+        ``L2 = sqrt(sum A (1/s1^2 + 1/s2^2)/2 / sum A) * sqrt(A_uv / A_3d)`` with A
+        the 3D face areas, ``Linf = max 1/|s2| * sqrt(A_uv / A_3d)``),
+    conformal_mean, conformal_max : s1/|s2|, area-weighted mean and maximum (1 ideal),
+    area_distortion_mean, area_distortion_max : ``max(r, 1/r)`` with
+        ``r = |s1 s2| / (A_uv / A_3d)`` (1 ideal),
+    symmetric_dirichlet : area-weighted mean of ``s1^2 + s2^2 + s1^-2 + s2^-2``
+        on the map rescaled to the surface's total area (4 ideal),
+    symmetric_dirichlet_raw : the same on the map as given (what SLIM minimizes),
+    uv_area_ratio : total UV area over total 3D area.
+    """
+    FUV = F if FUV is None else np.asarray(FUV, dtype=np.int64)
+    s1, s2, area = face_singular_values(V, F, UV, FUV)
+    a3 = doublearea(V, F) / 2
+    auv = signed_doublearea_2d(UV, FUV) / 2
+    scale3 = max(a3.max(initial=0.0), 1e-300)
+    deg3 = a3 <= degenerate_tol * scale3
+    good = ~deg3
+    tot3 = a3[good].sum()
+    totuv = np.abs(auv[good]).sum()
+    uv_scale = max(np.abs(auv).max(initial=0.0), 1e-300)
+    deguv = good & (np.abs(auv) <= degenerate_tol * uv_scale)
+    flipped = good & ~deguv & (auv < 0)
+    out = {
+        "faces": int(len(F)),
+        "flipped": int(flipped.sum()),
+        "degenerate_3d": int(deg3.sum()),
+        "degenerate_uv": int(deguv.sum()),
+        "boundary_self_intersections": boundary_self_intersections(UV, FUV),
+        "uv_area_ratio": _num(totuv / tot3) if tot3 > 0 else None,
+    }
+    if tot3 <= 0 or totuv <= 0:
+        out.update(stretch_l2=None, stretch_linf=None, conformal_mean=None, conformal_max=None,
+                   area_distortion_mean=None, area_distortion_max=None,
+                   symmetric_dirichlet=None, symmetric_dirichlet_raw=None)
+        return out
+    ok = good & ~deguv
+    w = a3[ok] / a3[ok].sum()
+    a1, a2 = np.abs(s1[ok]), np.abs(s2[ok])
+    norm = np.sqrt(totuv / tot3)
+    l2 = np.sqrt(np.sum(w * (1 / a1 ** 2 + 1 / a2 ** 2) / 2)) * norm
+    linf = np.max(1 / a2) * norm
+    conf = a1 / a2
+    r = a1 * a2 / (totuv / tot3)
+    ad = np.maximum(r, 1 / r)
+    b1, b2 = a1 / norm, a2 / norm  # the map rescaled to equal total area
+    sd = np.sum(w * (b1 ** 2 + b2 ** 2 + b1 ** -2 + b2 ** -2))
+    sd_raw = np.sum(w * (a1 ** 2 + a2 ** 2 + a1 ** -2 + a2 ** -2))
+    unbounded = bool(deguv.any())
+    out.update(
+        stretch_l2=None if unbounded else _num(l2),
+        stretch_linf=None if unbounded else _num(linf),
+        conformal_mean=_num(np.sum(w * conf)),
+        conformal_max=_num(conf.max()),
+        area_distortion_mean=_num(np.sum(w * ad)),
+        area_distortion_max=_num(ad.max()),
+        symmetric_dirichlet=_num(sd),
+        symmetric_dirichlet_raw=_num(sd_raw),
+    )
+    return out

@@ -1,0 +1,46 @@
+"""Pieces shared by several parameterization methods."""
+
+import numpy as np
+
+from ..solvers import FixedSolver
+from .boundary import map_boundary
+
+
+def fixed_boundary_map(L, V, F, boundary="circle", boundary_uv=None, loop=None, spd=True):
+    """Solve ``L u = 0`` in the interior with the boundary loop placed on a convex curve.
+
+    Parameters
+    ----------
+    L : (n, n) sparse
+        Weighted Laplacian, rows sum to zero (positive diagonal).
+    boundary : {"circle", "square"}
+        Shape for chord-length placement, if `boundary_uv` is not given.
+    boundary_uv : (k, 2) float64, optional
+        Explicit positions for `loop` (for example the mesh's own coordinates).
+    loop : (k,) int64, optional
+        Boundary vertices; defaults to the longest boundary loop.
+    spd : bool
+        Whether the interior block of L is symmetric positive definite (Cholesky)
+        or general (LU).
+
+    Returns
+    -------
+    UV : (n, 2) float64
+    """
+    if boundary_uv is None or loop is None:
+        loop_found, pos = map_boundary(V, F, boundary)
+        loop = loop_found if loop is None else loop
+        boundary_uv = pos if boundary_uv is None else boundary_uv
+    return FixedSolver(L, loop, spd=spd).solve(np.asarray(boundary_uv, dtype=np.float64))
+
+
+def farthest_boundary_pair(V, loop):
+    """Two boundary vertices far apart (used as the two pins of LSCM/DCP).
+
+    Takes the boundary vertex farthest from the loop's first vertex, then the one
+    farthest from that: a deterministic near-diameter.
+    """
+    P = V[loop]
+    a = int(np.argmax(np.linalg.norm(P - P[0], axis=1)))
+    b = int(np.argmax(np.linalg.norm(P - P[a], axis=1)))
+    return int(loop[a]), int(loop[b])

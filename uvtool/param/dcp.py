@@ -1,0 +1,48 @@
+"""Discrete conformal parameterization with natural boundary (Desbrun, Meyer and Alliez 2002)."""
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..operators import cotangent_stiffness
+from ..topology import boundary_edges, boundary_loops
+from .conformal import default_pins, solve_pinned
+
+
+def dcp_matrix(V, F):
+    """Matrix of Desbrun's conformal energy ``E_D - A``, as ``1/2 x^T Q x``, x = [u; v].
+
+    ``E_D = 1/2 (u^T S u + v^T S v)`` is the Dirichlet energy (cotangent stiffness
+    S) and ``A = 1/2 sum_(i->j on the boundary) (u_i v_j - u_j v_i)`` the signed
+    area of the image, a term that lives on the boundary only. Its minimizers
+    satisfy Desbrun et al.'s natural conformal boundary conditions. The same
+    quadratic form as LSCM's, assembled from different pieces.
+
+    Returns
+    -------
+    Q : (2n, 2n) scipy.sparse.csr_matrix
+    """
+    n = len(V)
+    S = cotangent_stiffness(V, F)
+    B = boundary_edges(F)
+    # area form u^T C v: C_ij = 1/2 and C_ji = -1/2 for each boundary half-edge i -> j
+    C = sp.coo_matrix((np.full(len(B), 0.5), (B[:, 0], B[:, 1])), shape=(n, n))
+    C = (C - C.T).tocsr()
+    return sp.bmat([[S, -C], [-C.T, S]], format="csr")
+
+
+def dcp(V, F, pins=None, pin_uv=None):
+    """Discrete conformal parameterization with natural boundary conditions.
+
+    Minimizes the Dirichlet energy minus the image area (cotangent formulation)
+    with two pinned vertices. Desbrun et al. show this is the same minimizer as
+    LSCM; it is assembled independently here (cotangent weights plus boundary
+    terms), and the tests check the two agree.
+
+    Returns
+    -------
+    UV : (n, 2) float64
+    """
+    if pins is None:
+        pins, default_uv = default_pins(V, boundary_loops(F)[0])
+        pin_uv = default_uv if pin_uv is None else pin_uv
+    return solve_pinned(dcp_matrix(V, F), len(V), pins, pin_uv)

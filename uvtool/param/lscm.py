@@ -1,0 +1,31 @@
+"""Least squares conformal maps (Levy, Petitjean, Ray and Maillot 2002)."""
+
+from ..topology import boundary_loops
+from .conformal import conformal_energy_matrix, default_pins, solve_pinned
+
+
+def lscm(V, F, pins=None, pin_uv=None):
+    """Least squares conformal map.
+
+    Minimizes the per-triangle Cauchy-Riemann residual (`conformal_energy_matrix`)
+    with two vertices pinned, which removes the similarity null space; the
+    boundary is free. Reproduces a planar mesh up to a similarity and unrolls a
+    developable patch isometrically up to scale.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+    pins : (2,) int, optional
+        Pinned vertices (default: two far-apart boundary vertices).
+    pin_uv : (2, 2) float64, optional
+        Their positions (default: on the u axis at their 3D distance).
+
+    Returns
+    -------
+    UV : (n, 2) float64
+    """
+    if pins is None:
+        pins, default_uv = default_pins(V, boundary_loops(F)[0])
+        pin_uv = default_uv if pin_uv is None else pin_uv
+    return solve_pinned(conformal_energy_matrix(V, F), len(V), pins, pin_uv)

@@ -1,0 +1,234 @@
+"""Scalable locally injective mappings for the symmetric Dirichlet energy.
+
+Rabinovich, Poranne, Panozzo and Sorkine-Hornung 2017, with the injectivity
+preserving line search of Smith and Schaefer 2015.
+"""
+
+import numpy as np
+
+from ..geometry import assemble_rhs, jacobians, local_gradients, svd_2x2
+from ..operators.geometry import signed_doublearea_2d
+from ..solvers import SPDSolver, TripletPattern
+from .tutte import tutte
+
+
+def symmetric_dirichlet(s1, s2, A):
+    """Area-weighted mean of ``s1^2 + s2^2 + s1^-2 + s2^-2`` (4 for an isometry; inf if flipped)."""
+    if np.any(s2 <= 0):
+        return np.inf
+    e = s1 ** 2 + s2 ** 2 + s1 ** -2 + s2 ** -2
+    return float(np.sum(A * e) / np.sum(A))
+
+
+def max_injective_step(UV, D, F):
+    """Largest t in (0, inf] such that no face of ``UV + t D`` flips (Smith and Schaefer 2015).
+
+    Each face's signed area is a quadratic in t; the answer is the smallest
+    positive root over all faces.
+    """
+    a, b, c = UV[F[:, 0]], UV[F[:, 1]], UV[F[:, 2]]
+    da, db, dc = D[F[:, 0]], D[F[:, 1]], D[F[:, 2]]
+    e1, e2, f1, f2 = b - a, c - a, db - da, dc - da
+
+    def cross(p, q):
+        return p[:, 0] * q[:, 1] - p[:, 1] * q[:, 0]
+
+    c0 = cross(e1, e2)
+    c1 = cross(e1, f2) + cross(f1, e2)
+    c2 = cross(f1, f2)
+    t = np.full(len(F), np.inf)
+    disc = c1 * c1 - 4 * c2 * c0
+    scale = np.abs(c1) + np.abs(c2) + np.abs(c0)
+    lin = np.abs(c2) <= 1e-14 * scale
+    ok = lin & (c1 < 0)
+    t[ok] = -c0[ok] / c1[ok]
+    quad = ~lin & (disc >= 0)
+    sq = np.sqrt(np.where(quad, disc, 0.0))
+    q = -0.5 * (c1 + np.where(c1 >= 0, sq, -sq))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r1 = np.where(quad, q / c2, np.inf)
+        r2 = np.where(quad & (q != 0), c0 / q, np.inf)
+    r1 = np.where(r1 > 0, r1, np.inf)
+    r2 = np.where(r2 > 0, r2, np.inf)
+    t[quad] = np.minimum(r1, r2)[quad]
+    return float(t.min()) if len(t) else np.inf
+
+
+class _Proxy:
+    """SLIM's reweighted quadratic proxy, assembled on a fixed sparsity pattern.
+
+    Proxy: ``sum_f A_f |W_f (J_f - R_f)|^2`` with ``R = U Vt`` and
+    ``W = U diag(w) U^T``, ``w_i^2 = (s_i + 1)(s_i^2 + 1) / s_i^3`` for the
+    symmetric Dirichlet energy, so that the proxy's gradient at the current map
+    equals the energy's. With ``P = W^T W`` every block of its Hessian is a
+    face-weighted scalar stiffness (``uu = sum_f A_f P00 G_f G_f^T``, ...), so the
+    pattern is fixed and only the values change between iterations.
+    """
+
+    def __init__(self, G, A, F, n):
+        self.G, self.A, self.F, self.n = G, A, F, n
+        K = np.einsum("fki,fli->fkl", G, G) * A[:, None, None]
+        rows = np.repeat(F, 3, axis=1).ravel()
+        cols = np.tile(F, (1, 3)).ravel()
+        low = rows >= cols
+        self.K = K.reshape(len(F), 9)
+        self.low = low
+        diag = np.arange(2 * n)
+        # upper triangle (transpose of the lower blocks uu, vv, vu) plus a diagonal
+        self.pattern = TripletPattern(np.r_[cols[low], cols[low] + n, cols, diag],
+                                      np.r_[rows[low], rows[low] + n, rows + n, diag], 2 * n)
+
+    def assemble(self, U, s, Vt):
+        """Upper-triangle csc Hessian H and right-hand side b (2n,); the minimizer solves H x = b."""
+        w2 = (s + 1) * (s ** 2 + 1) / s ** 3
+        P = np.einsum("fik,fk,fjk->fij", U, w2, U)
+        R = U @ Vt
+        K, low = self.K, self.low
+        kuu = (K * P[:, 0, 0, None]).ravel()[low]
+        kvv = (K * P[:, 1, 1, None]).ravel()[low]
+        kvu = (K * P[:, 1, 0, None]).ravel()
+        diag_mean = float(np.mean(K[:, [0, 4, 8]] * (P[:, 0, 0, None] + P[:, 1, 1, None]))) / 2
+        # a tiny diagonal (proximal) term pins the translation null space
+        self.mu = 1e-10 * diag_mean
+        H = self.pattern.csc(np.r_[kuu, kvv, kvu, np.full(2 * self.n, self.mu)])
+        rhs = assemble_rhs(self.G, P @ R, self.A, self.F, self.n)
+        return H, np.concatenate([rhs[:, 0], rhs[:, 1]])
+
+
+def _sym_matvec(H, x):
+    """H_full @ x for H the upper triangle (csc) of a symmetric matrix."""
+    return H @ x + H.T @ x - H.diagonal() * x
+
+
+class _BlockPCG:
+    """Approximate solves of the proxy system by conjugate gradients.
+
+    Preconditioned by the proxy's u-u and v-v blocks, each factored exactly
+    (two n x n factorizations instead of one coupled 2n x 2n one, which fills in
+    several times more). Started from zero, every CG iterate is a descent
+    direction of the energy (the quadratic model decreases monotonically).
+    """
+
+    def __init__(self, n, inner):
+        self.n, self.inner = n, inner
+        self.fu = self.fv = None
+
+    def factor(self, H):
+        n = self.n
+        Huu, Hvv = H[:n, :n], H[n:, n:]
+        if self.fu is None:
+            self.fu, self.fv = SPDSolver.from_upper(Huu), SPDSolver.from_upper(Hvv)
+        else:
+            self.fu.refactor(Huu)
+            self.fv.refactor(Hvv)
+
+    def _precondition(self, r):
+        return np.concatenate([self.fu.solve(r[: self.n]), self.fv.solve(r[self.n:])])
+
+    def solve(self, H, r):
+        d = np.zeros_like(r)
+        res = r.copy()
+        z = self._precondition(res)
+        p = z.copy()
+        rz = res @ z
+        for _ in range(self.inner):
+            Hp = _sym_matvec(H, p)
+            alpha = rz / (p @ Hp)
+            d += alpha * p
+            res -= alpha * Hp
+            z = self._precondition(res)
+            rz, rz_old = res @ z, rz
+            p = z + (rz / rz_old) * p
+        return d
+
+
+class _Exact:
+    """Exact solves of the coupled 2n x 2n proxy system (plain SLIM)."""
+
+    def __init__(self):
+        self.f = None
+
+    def factor(self, H):
+        if self.f is None:
+            self.f = SPDSolver.from_upper(H)
+        else:
+            self.f.refactor(H)
+
+    def solve(self, H, r):
+        return self.f.solve(r)
+
+
+def slim(V, F, iterations=30, tol=1e-5, init=None, info=None, solve="block", inner=3):
+    """Minimize the symmetric Dirichlet energy without ever flipping a triangle.
+
+    Starts from the Tutte embedding on a circle (bijective), scaled to the surface
+    area. Each iteration builds SLIM's reweighted least-squares proxy, whose
+    gradient at the current map is the energy's, and steps towards its
+    minimizer: the step never exceeds 0.8 of the first flip (Smith and
+    Schaefer's bound) and halves until the energy decreases. So every iterate is
+    flip-free and the energy never increases.
+
+    Parameters
+    ----------
+    iterations : int
+        Maximum iterations.
+    tol : float
+        Stop when the energy drops by less than this fraction.
+    init : (n, 2) float64, optional
+        A flip-free starting map (default: scaled Tutte).
+    info : dict, optional
+        Filled with ``energy`` per iteration (the first is the start) and ``iterations``.
+    solve : {"block", "exact"}
+        ``exact`` factors the coupled 2n x 2n proxy (plain SLIM). ``block`` (default)
+        runs `inner` conjugate-gradient steps preconditioned by the proxy's exactly
+        factored u-u and v-v blocks: about the same progress per iteration at a
+        fraction of the cost (measured in benchmarks/unwrap_disk.py).
+    inner : int
+        CG steps per iteration for ``solve="block"``.
+
+    Returns
+    -------
+    UV : (n, 2) float64
+    """
+    n = len(V)
+    G, A = local_gradients(V, F)
+    if init is None:
+        UV = tutte(V, F)
+        UV *= np.sqrt(A.sum() / (0.5 * signed_doublearea_2d(UV, F).sum()))
+    else:
+        UV = np.array(init, dtype=np.float64)
+    U, s, Vt = svd_2x2(jacobians(G, UV, F))
+    energy = symmetric_dirichlet(s[:, 0], s[:, 1], A)
+    if not np.isfinite(energy):
+        raise ValueError("SLIM needs a flip-free starting map")
+    energies = [energy]
+    proxy = _Proxy(G, A, F, n)
+    linear = _BlockPCG(n, inner) if solve == "block" else _Exact()
+    for _ in range(iterations):
+        H, b = proxy.assemble(U, s, Vt)
+        linear.factor(H)
+        x0 = np.concatenate([UV[:, 0], UV[:, 1]])
+        # the step towards the proxy's minimizer: H d = b - H x
+        d = linear.solve(H, b - _sym_matvec(H, x0))
+        D = np.stack([d[:n], d[n:]], axis=1)
+        t = min(1.0, 0.8 * max_injective_step(UV, D, F))
+        new_energy = np.inf
+        for _ in range(40):  # backtracking: halve until the energy decreases
+            cand = UV + t * D
+            U2, s2, Vt2 = svd_2x2(jacobians(G, cand, F))
+            new_energy = symmetric_dirichlet(s2[:, 0], s2[:, 1], A)
+            if new_energy < energy:
+                break
+            t *= 0.5
+        if not new_energy < energy:
+            break
+        UV, U, s, Vt = cand, U2, s2, Vt2
+        done = energy - new_energy <= tol * energy
+        energy = new_energy
+        energies.append(energy)
+        if done:
+            break
+    if info is not None:
+        info["energy"] = energies
+        info["iterations"] = len(energies) - 1
+    return UV

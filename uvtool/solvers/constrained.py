@@ -1,0 +1,97 @@
+"""Quadratic minimization under linear constraints (the notes' three forms).
+
+Minimize ``E(x) = 1/2 x^T Q x + x^T c`` subject to constraints, with
+
+* hard constraints by elimination: ``x[known] = values`` (`FixedSolver`);
+* soft constraints: ``E(x) + w/2 |A x - a|^2``, i.e. ``(Q + w A^T A) x = w A^T a - c``
+  (`soft_constraint_system`);
+* the Lagrange-multiplier (KKT) form for general equality constraints ``A x = a``:
+  ``[[Q, A^T], [A, 0]] [x; mu] = [-c; a]`` (`KKTSolver`).
+"""
+
+import numpy as np
+import scipy.sparse as sp
+
+from .cholesky import SPDSolver, LUSolver
+
+
+class FixedSolver:
+    """Prefactored minimizer of 1/2 x^T Q x + x^T c with ``x[known]`` fixed.
+
+    The free block ``Q_uu`` is factored once (Cholesky, or LU with ``spd=False``
+    for a non-symmetric "Q" used as a linear system ``Q x = -c``); each `solve`
+    then costs one back-substitution.
+
+    Parameters
+    ----------
+    Q : (n, n) sparse
+    known : (k,) int
+        Indices of the fixed unknowns.
+    spd : bool
+        Whether ``Q_uu`` is symmetric positive definite.
+    """
+
+    def __init__(self, Q, known, spd=True):
+        Q = sp.csr_matrix(Q)
+        n = Q.shape[0]
+        self.n = n
+        self.known = np.asarray(known, dtype=np.int64)
+        mask = np.ones(n, dtype=bool)
+        mask[self.known] = False
+        self.unknown = np.flatnonzero(mask)
+        Qu = Q[self.unknown]
+        self.Q_uu = Qu[:, self.unknown]
+        self.Q_uk = Qu[:, self.known]
+        self.factor = (SPDSolver if spd else LUSolver)(self.Q_uu)
+
+    def solve(self, values, c=None):
+        """Minimizer with ``x[known] = values``; values (k,) or (k, d), c like x or None."""
+        values = np.asarray(values, dtype=np.float64)
+        shape = (self.n,) + values.shape[1:]
+        rhs = -(self.Q_uk @ values)
+        if c is not None:
+            rhs = rhs - np.asarray(c, dtype=np.float64)[self.unknown]
+        x = np.empty(shape)
+        x[self.known] = values
+        x[self.unknown] = self.factor.solve(rhs) if len(self.unknown) else rhs
+        return x
+
+
+def solve_fixed(Q, known, values, c=None, spd=True):
+    """One-shot `FixedSolver`: returns the constrained minimizer x."""
+    return FixedSolver(Q, known, spd=spd).solve(values, c)
+
+
+def soft_constraint_system(Q, A, a, weight, c=None):
+    """Matrix and right-hand side of the soft-constrained problem.
+
+    Returns ``(Q + w A^T A, w A^T a - c)``; factor the matrix once and re-solve
+    with new targets ``a`` by recomputing only the right-hand side.
+    """
+    A = sp.csr_matrix(A)
+    H = (sp.csr_matrix(Q) + weight * (A.T @ A)).tocsr()
+    rhs = weight * (A.T @ np.asarray(a, dtype=np.float64))
+    if c is not None:
+        rhs = rhs - c
+    return H, rhs
+
+
+class KKTSolver:
+    """Lagrange-multiplier form of min 1/2 x^T Q x + x^T c s.t. A x = a.
+
+    The saddle-point matrix is symmetric indefinite, so it is factored with LU once.
+    """
+
+    def __init__(self, Q, A):
+        Q = sp.csr_matrix(Q)
+        A = sp.csr_matrix(A)
+        self.n, self.k = Q.shape[0], A.shape[0]
+        K = sp.bmat([[Q, A.T], [A, None]], format="csc")
+        self.factor = LUSolver(K)
+
+    def solve(self, a, c=None):
+        """Returns (x, multipliers)."""
+        a = np.asarray(a, dtype=np.float64)
+        top = np.zeros((self.n,) + a.shape[1:]) if c is None else -np.asarray(c, dtype=np.float64)
+        sol = self.factor.solve(np.concatenate([top, a], axis=0))
+        return sol[: self.n], sol[self.n:]

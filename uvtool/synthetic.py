@@ -1,0 +1,91 @@
+"""Procedural meshes with known geometry, for tests, demos and benchmarks."""
+
+import numpy as np
+
+
+def disk_points(rings=10, seed=0, jitter=0.25):
+    """Points filling the unit disk: centre, concentric rings (6k points on ring k), jittered inside.
+
+    Returns (points (n, 2), boundary mask (n,)).
+    """
+    rng = np.random.default_rng(seed)
+    pts = [np.zeros((1, 2))]
+    for k in range(1, rings + 1):
+        t = 2 * np.pi * (np.arange(6 * k) + 0.5 * (k % 2)) / (6 * k)
+        r = np.full(6 * k, k / rings)
+        if k < rings:
+            r = r + (rng.random(6 * k) - 0.5) * jitter / rings
+            t = t + (rng.random(6 * k) - 0.5) * jitter * 2 * np.pi / (6 * k)
+        pts.append(np.stack([r * np.cos(t), r * np.sin(t)], axis=1))
+    P = np.concatenate(pts)
+    bnd = np.zeros(len(P), dtype=bool)
+    bnd[-6 * rings:] = True
+    return P, bnd
+
+
+def planar_disk(rings=10, seed=0, jitter=0.25):
+    """A Delaunay-triangulated planar unit disk in the z=0 plane, counter-clockwise faces.
+
+    Returns
+    -------
+    V : (n, 3) float64
+    F : (m, 3) int64
+    """
+    from scipy.spatial import Delaunay
+
+    P, _ = disk_points(rings, seed, jitter)
+    F = Delaunay(P).simplices.astype(np.int64)
+    F = _ccw(P, F)
+    F = F[_area2(P, F) > 1e-12]
+    return np.hstack([P, np.zeros((len(P), 1))]), F
+
+
+def bumpy_disk(rings=20, bumps=6, height=0.25, seed=0, jitter=0.25):
+    """A disk with Gaussian bumps (a height field over `planar_disk`)."""
+    V, F = planar_disk(rings, seed, jitter)
+    rng = np.random.default_rng(seed + 1)
+    c = (rng.random((bumps, 2)) - 0.5) * 1.2
+    h = (rng.random(bumps) - 0.3) * height * 2
+    w = 0.15 + 0.2 * rng.random(bumps)
+    d2 = ((V[:, None, :2] - c[None]) ** 2).sum(axis=2)
+    V[:, 2] = (h[None] * np.exp(-d2 / w[None] ** 2)).sum(axis=1)
+    return V, F
+
+
+def grid(nu, nv):
+    """Faces of an nu x nv vertex grid (vertex (i, j) has index i*nv + j)."""
+    idx = np.arange(nu * nv).reshape(nu, nv)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
+    return np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)]).astype(np.int64)
+
+
+def cylinder_patch(nu=30, nv=20, radius=1.0, angle=np.pi, height=1.0):
+    """A developable piece of a cylinder: it unrolls isometrically to an angle*radius x height rectangle."""
+    th = np.linspace(0, angle, nu)
+    z = np.linspace(0, height, nv)
+    T, Z = np.meshgrid(th, z, indexing="ij")
+    V = np.stack([radius * np.cos(T).ravel(), radius * np.sin(T).ravel(), Z.ravel()], axis=1)
+    return V, grid(nu, nv)
+
+
+def cone_patch(nu=30, nv=15, apex_angle=np.pi / 6, sweep=np.pi, r0=0.3, r1=1.0):
+    """A developable piece of a cone (away from the apex), which unrolls to an annular sector."""
+    s = np.linspace(r0, r1, nv)  # distance from the apex along the surface
+    phi = np.linspace(0, sweep, nu)
+    P, S = np.meshgrid(phi, s, indexing="ij")
+    a = np.sin(apex_angle)
+    V = np.stack([S.ravel() * a * np.cos(P.ravel()), S.ravel() * a * np.sin(P.ravel()),
+                  S.ravel() * np.cos(apex_angle)], axis=1)
+    return V, grid(nu, nv)
+
+
+def _area2(P, F):
+    a, b, c = P[F[:, 0]], P[F[:, 1]], P[F[:, 2]]
+    return (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+
+
+def _ccw(P, F):
+    F = F.copy()
+    neg = _area2(P, F) < 0
+    F[neg] = F[neg][:, [0, 2, 1]]
+    return F

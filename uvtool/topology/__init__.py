@@ -1,0 +1,12 @@
+"""Combinatorial structure of triangle meshes: edges, boundaries, components, genus."""
+
+from .edges import unique_edges, edge_face_counts, boundary_edges
+from .boundary import boundary_loops
+from .components import connected_components, euler_characteristic, genus, describe
+from .orientation import orient_faces
+from .disk import check_disk
+
+__all__ = [
+    "unique_edges", "edge_face_counts", "boundary_edges", "boundary_loops",
+    "connected_components", "euler_characteristic", "genus", "describe", "orient_faces", "check_disk",
+]
