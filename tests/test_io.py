@@ -101,3 +101,18 @@ def test_atomic_write_leaves_nothing_on_failure(tmp_path):
     with pytest.raises(ValueError):
         write_json(p, {"x": float("nan")})
     assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize("ext", [".glb", ".off", ".ply", ".obj"])
+def test_other_formats_keep_vertex_order(tmp_path, ext):
+    import trimesh
+
+    V, F = synthetic.bumpy_disk(rings=4)
+    perm = np.random.default_rng(5).permutation(len(V))  # an order trimesh would not produce itself
+    inv = np.argsort(perm)
+    V2, F2 = V[perm], inv[F]
+    p = tmp_path / ("m" + ext)
+    trimesh.Trimesh(V2, F2, process=False).export(p)
+    m = read_mesh(p)
+    tol = 1e-6  # GLB stores float32, trimesh writes OBJ/OFF with 8-10 digits
+    assert m.F.shape == F2.shape and np.allclose(m.V, V2, atol=tol) and np.array_equal(m.F, F2)

@@ -39,7 +39,12 @@ def local_gradients(V, F):
 
 def jacobians(G, UV, F):
     """Per-face Jacobian of the map to UV, (m, 2, 2): ``J[f] = sum_k UV[F[f,k]] G[f,k]^T``."""
-    return np.einsum("fki,fkj->fij", UV[F], G)
+    C = UV[F]  # (m, 3, 2) corner UVs; explicit sums beat einsum here
+    J = np.empty((len(F), 2, 2))
+    for r in (0, 1):
+        for c in (0, 1):
+            J[:, r, c] = (C[:, :, r] * G[:, :, c]).sum(axis=1)
+    return J
 
 
 def singular_values_2x2(J):
@@ -81,7 +86,12 @@ def svd_2x2(J):
 
 def _rot(angle):
     c, s = np.cos(angle), np.sin(angle)
-    return np.stack([np.stack([c, -s], axis=1), np.stack([s, c], axis=1)], axis=1)
+    R = np.empty(angle.shape + (2, 2))
+    R[..., 0, 0] = c
+    R[..., 0, 1] = -s
+    R[..., 1, 0] = s
+    R[..., 1, 1] = c
+    return R
 
 
 def closest_rotations(J):
@@ -111,7 +121,7 @@ def assemble_rhs(G, T, w, F, n):
     ``rhs[:, r] = sum_f w_f sum_k G_f,k . T_f[r]`` scattered to the face's corners.
     """
     # contribution of corner k of face f to coordinate r: w_f * <T_f[r, :], G_f[k, :]>
-    c = np.einsum("frj,fkj->fkr", T, G) * w[:, None, None]
+    c = np.matmul(G, np.swapaxes(T, 1, 2)) * w[:, None, None]
     idx = F.ravel()
     return np.stack([np.bincount(idx, weights=c[:, :, r].ravel(), minlength=n) for r in (0, 1)], axis=1)
 

@@ -5,6 +5,7 @@ preserving line search of Smith and Schaefer 2015.
 """
 
 import numpy as np
+import scipy.sparse as sp
 
 from ..geometry import assemble_rhs, jacobians, local_gradients, svd_2x2
 from ..operators.geometry import signed_doublearea_2d
@@ -61,8 +62,8 @@ class _Proxy:
     ``W = U diag(w) U^T``, ``w_i^2 = (s_i + 1)(s_i^2 + 1) / s_i^3`` for the
     symmetric Dirichlet energy, so that the proxy's gradient at the current map
     equals the energy's. With ``P = W^T W`` every block of its Hessian is a
-    face-weighted scalar stiffness (``uu = sum_f A_f P00 G_f G_f^T``, ...), so the
-    pattern is fixed and only the values change between iterations.
+    face-weighted scalar stiffness (``uu = sum_f A_f P00 G_f G_f^T``, ``vu`` with
+    ``P10``, ``vv`` with ``P11``), so the pattern is fixed and only values change.
     """
 
     def __init__(self, G, A, F, n):
@@ -70,34 +71,43 @@ class _Proxy:
         K = np.einsum("fki,fli->fkl", G, G) * A[:, None, None]
         rows = np.repeat(F, 3, axis=1).ravel()
         cols = np.tile(F, (1, 3)).ravel()
-        low = rows >= cols
+        self.up = rows <= cols
         self.K = K.reshape(len(F), 9)
-        self.low = low
-        diag = np.arange(2 * n)
-        # upper triangle (transpose of the lower blocks uu, vv, vu) plus a diagonal
-        self.pattern = TripletPattern(np.r_[cols[low], cols[low] + n, cols, diag],
-                                      np.r_[rows[low], rows[low] + n, rows + n, diag], 2 * n)
+        diag = np.arange(n)
+        # upper triangle of the u-u (and v-v) block plus its diagonal; the full v-u block
+        self.block = TripletPattern(np.r_[rows[self.up], diag], np.r_[cols[self.up], diag], n)
+        self.coupling = TripletPattern(rows, cols, n)
 
     def assemble(self, U, s, Vt):
-        """Upper-triangle csc Hessian H and right-hand side b (2n,); the minimizer solves H x = b."""
+        """Blocks of the proxy Hessian and its right-hand side.
+
+        Returns ``(Huu, Hvv, Hvu, b)``: upper triangles (csc) of the diagonal
+        blocks, the full v-u block (csc), and b (2n,); the proxy minimizer solves
+        ``[[Huu, Hvu^T], [Hvu, Hvv]] x = b``.
+        """
         w2 = (s + 1) * (s ** 2 + 1) / s ** 3
-        P = np.einsum("fik,fk,fjk->fij", U, w2, U)
-        R = U @ Vt
-        K, low = self.K, self.low
-        kuu = (K * P[:, 0, 0, None]).ravel()[low]
-        kvv = (K * P[:, 1, 1, None]).ravel()[low]
-        kvu = (K * P[:, 1, 0, None]).ravel()
-        diag_mean = float(np.mean(K[:, [0, 4, 8]] * (P[:, 0, 0, None] + P[:, 1, 1, None]))) / 2
+        P = np.matmul(U * w2[:, None, :], np.swapaxes(U, 1, 2))  # U diag(w2) U^T
+        R = np.matmul(U, Vt)
+        K, up = self.K, self.up
         # a tiny diagonal (proximal) term pins the translation null space
-        self.mu = 1e-10 * diag_mean
-        H = self.pattern.csc(np.r_[kuu, kvv, kvu, np.full(2 * self.n, self.mu)])
-        rhs = assemble_rhs(self.G, P @ R, self.A, self.F, self.n)
-        return H, np.concatenate([rhs[:, 0], rhs[:, 1]])
+        self.mu = 1e-10 * float(np.mean(K[:, [0, 4, 8]] * (P[:, 0, 0, None] + P[:, 1, 1, None])))
+        mu = np.full(self.n, self.mu)
+        Huu = self.block.csc(np.r_[(K * P[:, 0, 0, None]).ravel()[up], mu])
+        Hvv = self.block.csc(np.r_[(K * P[:, 1, 1, None]).ravel()[up], mu])
+        Hvu = self.coupling.csc((K * P[:, 1, 0, None]).ravel())
+        rhs = assemble_rhs(self.G, np.matmul(P, R), self.A, self.F, self.n)
+        return Huu, Hvv, Hvu, np.concatenate([rhs[:, 0], rhs[:, 1]])
 
 
 def _sym_matvec(H, x):
     """H_full @ x for H the upper triangle (csc) of a symmetric matrix."""
     return H @ x + H.T @ x - H.diagonal() * x
+
+
+def _proxy_matvec(blocks, x, n):
+    Huu, Hvv, Hvu = blocks
+    u, v = x[:n], x[n:]
+    return np.concatenate([_sym_matvec(Huu, u) + Hvu.T @ v, Hvu @ u + _sym_matvec(Hvv, v)])
 
 
 class _BlockPCG:
@@ -113,26 +123,26 @@ class _BlockPCG:
         self.n, self.inner = n, inner
         self.fu = self.fv = None
 
-    def factor(self, H):
-        n = self.n
-        Huu, Hvv = H[:n, :n], H[n:, n:]
+    def factor(self, blocks):
+        Huu, Hvv, _ = blocks
         if self.fu is None:
             self.fu, self.fv = SPDSolver.from_upper(Huu), SPDSolver.from_upper(Hvv)
         else:
-            self.fu.refactor(Huu)
-            self.fv.refactor(Hvv)
+            # SPD by construction (positive weights plus a proximal term): skip the check
+            self.fu.refactor(Huu, check=False)
+            self.fv.refactor(Hvv, check=False)
 
     def _precondition(self, r):
         return np.concatenate([self.fu.solve(r[: self.n]), self.fv.solve(r[self.n:])])
 
-    def solve(self, H, r):
+    def solve(self, blocks, r):
         d = np.zeros_like(r)
         res = r.copy()
         z = self._precondition(res)
         p = z.copy()
         rz = res @ z
         for _ in range(self.inner):
-            Hp = _sym_matvec(H, p)
+            Hp = _proxy_matvec(blocks, p, self.n)
             alpha = rz / (p @ Hp)
             d += alpha * p
             res -= alpha * Hp
@@ -148,13 +158,15 @@ class _Exact:
     def __init__(self):
         self.f = None
 
-    def factor(self, H):
+    def factor(self, blocks):
+        Huu, Hvv, Hvu = blocks
+        H = sp.bmat([[Huu, Hvu.T], [None, Hvv]], format="csc")
         if self.f is None:
             self.f = SPDSolver.from_upper(H)
         else:
-            self.f.refactor(H)
+            self.f.refactor(H, check=False)
 
-    def solve(self, H, r):
+    def solve(self, blocks, r):
         return self.f.solve(r)
 
 
@@ -205,11 +217,11 @@ def slim(V, F, iterations=30, tol=1e-5, init=None, info=None, solve="block", inn
     proxy = _Proxy(G, A, F, n)
     linear = _BlockPCG(n, inner) if solve == "block" else _Exact()
     for _ in range(iterations):
-        H, b = proxy.assemble(U, s, Vt)
-        linear.factor(H)
+        *blocks, b = proxy.assemble(U, s, Vt)
+        linear.factor(blocks)
         x0 = np.concatenate([UV[:, 0], UV[:, 1]])
         # the step towards the proxy's minimizer: H d = b - H x
-        d = linear.solve(H, b - _sym_matvec(H, x0))
+        d = linear.solve(blocks, b - _proxy_matvec(blocks, x0, n))
         D = np.stack([d[:n], d[n:]], axis=1)
         t = min(1.0, 0.8 * max_injective_step(UV, D, F))
         new_energy = np.inf

@@ -97,18 +97,20 @@ class SPDSolver:
             self._factor_cholmod(L.row, L.col, L.data)
         return self
 
-    def refactor(self, U):
+    def refactor(self, U, check=True):
         """New values in the same pattern (upper triangle, csc).
 
         The ``ldl`` backend keeps its ordering and symbolic analysis; ``cholmod``
-        factors afresh.
+        factors afresh. ``check=False`` skips the positive-definiteness test (it
+        copies the factor) for matrices that are SPD by construction.
         """
         if self.backend != "ldl":
             L = sp.coo_matrix(U).T
             return self._factor_cholmod(L.row, L.col, L.data)
         _check_finite(U.data)
         self._solver.update(sp.csc_matrix(U), upper=True)
-        self._check_ldl()
+        if check:
+            self._check_ldl()
 
     def _factor_ldl(self, U):
         import qdldl
