@@ -39,8 +39,19 @@ def conformal_energy_matrix(V, F):
     return sp.bmat([[D, X], [X.T, D]], format="csr")
 
 
-def solve_pinned(Q, n, pins, pin_uv):
-    """Minimize ``1/2 x^T Q x`` with the listed vertices pinned; returns UV (n, 2)."""
+def solve_pinned(Q, V, F, pins=None, pin_uv=None):
+    """Minimize ``1/2 x^T Q x`` (x = [u; v]) with vertices pinned; returns UV (n, 2).
+
+    Defaults: two far-apart boundary vertices placed on the u axis at their 3D
+    distance (`default_pins`), which removes the similarity null space of the
+    conformal energy without biasing its shape.
+    """
+    n = len(V)
+    if pins is None:
+        from ..topology import boundary_loops
+
+        pins, default_uv = default_pins(V, boundary_loops(F)[0])
+        pin_uv = default_uv if pin_uv is None else pin_uv
     pins = np.asarray(pins, dtype=np.int64)
     pin_uv = np.asarray(pin_uv, dtype=np.float64)
     known = np.concatenate([pins, pins + n])

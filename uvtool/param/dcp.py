@@ -4,8 +4,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..operators import cotangent_stiffness
-from ..topology import boundary_edges, boundary_loops
-from .conformal import default_pins, solve_pinned
+from ..topology import boundary_edges
+from .conformal import solve_pinned
 
 
 def dcp_matrix(V, F):
@@ -42,7 +42,4 @@ def dcp(V, F, pins=None, pin_uv=None):
     -------
     UV : (n, 2) float64
     """
-    if pins is None:
-        pins, default_uv = default_pins(V, boundary_loops(F)[0])
-        pin_uv = default_uv if pin_uv is None else pin_uv
-    return solve_pinned(dcp_matrix(V, F), len(V), pins, pin_uv)
+    return solve_pinned(dcp_matrix(V, F), V, F, pins, pin_uv)

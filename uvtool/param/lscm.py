@@ -1,7 +1,6 @@
 """Least squares conformal maps (Levy, Petitjean, Ray and Maillot 2002)."""
 
-from ..topology import boundary_loops
-from .conformal import conformal_energy_matrix, default_pins, solve_pinned
+from .conformal import conformal_energy_matrix, solve_pinned
 
 
 def lscm(V, F, pins=None, pin_uv=None):
@@ -25,7 +24,4 @@ def lscm(V, F, pins=None, pin_uv=None):
     -------
     UV : (n, 2) float64
     """
-    if pins is None:
-        pins, default_uv = default_pins(V, boundary_loops(F)[0])
-        pin_uv = default_uv if pin_uv is None else pin_uv
-    return solve_pinned(conformal_energy_matrix(V, F), len(V), pins, pin_uv)
+    return solve_pinned(conformal_energy_matrix(V, F), V, F, pins, pin_uv)
