@@ -91,13 +91,14 @@ def test_slim_exact_and_block_solves_reach_the_same_energy():
     assert abs(ia["energy"][-1] - ib["energy"][-1]) < 1e-4 * ia["energy"][-1]
 
 
-def test_square_boundary_lands_on_the_square():
-    from uvtool.param.boundary import boundary_to_square
+def test_square_boundary_is_a_strictly_convex_bowed_square():
+    from uvtool.param.boundary import SQUARE_BOW, boundary_to_square
 
     V, F = synthetic.planar_disk(rings=6)
     loop = boundary_loops(F)[0]
     P = boundary_to_square(V, loop)
-    on_edge = np.isclose(P, 0).any(axis=1) | np.isclose(P, 1).any(axis=1)
-    assert on_edge.all()
-    # counter-clockwise
-    assert np.sum(P[:, 0] * np.roll(P[:, 1], -1) - np.roll(P[:, 0], -1) * P[:, 1]) > 0
+    assert P.min() >= -SQUARE_BOW - 1e-12 and P.max() <= 1 + SQUARE_BOW + 1e-12
+    # strictly convex and counter-clockwise: every turn is a strict left turn
+    d1 = np.roll(P, -1, axis=0) - P
+    d2 = np.roll(P, -2, axis=0) - np.roll(P, -1, axis=0)
+    assert np.all(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0] > 0)

@@ -10,7 +10,7 @@ import numpy as np
 
 from . import __version__
 from .errors import InputError, ProcessingError
-from .io import clean_mesh, read_mesh, write_json, write_mesh
+from .io import check_output_path, clean_mesh, read_mesh, write_json, write_mesh
 from .metrics import distortion_metrics
 from .param import get_method
 from .param.fit import fit_unit_square, orient_positive
@@ -63,7 +63,8 @@ def unwrap_arrays(V, F, method="slim", boundary="circle", iterations=None, path=
         opts["info"] = method_info
     try:
         UV = m.func(V, F2, **opts)
-    except ProcessingError:
+    except ProcessingError as exc:
+        exc.path = exc.path or (None if path is None else str(path))
         raise
     except (ValueError, np.linalg.LinAlgError) as exc:
         raise ProcessingError(f"{method} failed: {exc}", path) from None
@@ -108,6 +109,9 @@ def unwrap_file(inp, out, method="slim", boundary="circle", iterations=None, rep
     UVs go to ``vt`` and ``f v/vt``. Nothing is written unless everything
     succeeded; each file is written atomically.
     """
+    for target in (out, report):
+        if target is not None:
+            check_output_path(target)
     clock = _Clock()
     mesh = read_mesh(inp)
     clock.lap("read")

@@ -57,8 +57,12 @@ def main(argv=None):
         cli.main(args=argv, prog_name="uvtool", standalone_mode=False)
     except click.exceptions.Exit as exc:
         return _exit(exc.exit_code)
-    except click.ClickException as exc:  # usage errors: click formats them
-        exc.show()
+    except click.UsageError as exc:  # one line, like every other error
+        where = exc.ctx.command_path if exc.ctx else "uvtool"
+        click.echo(f"uvtool: error: {exc.format_message()} (see '{where} --help')", err=True)
+        return _exit(exc.exit_code)
+    except click.ClickException as exc:
+        click.echo(f"uvtool: error: {exc.format_message()}", err=True)
         return _exit(exc.exit_code)
     except click.exceptions.Abort:
         click.echo("uvtool: aborted", err=True)

@@ -14,6 +14,8 @@ def output_option(exts):
         ext = os.path.splitext(value)[1].lower()
         if ext not in exts:
             raise click.BadParameter(f"{value!r}: unsupported extension {ext or '(none)'!r}; use {', '.join(exts)}")
+        if os.path.isdir(value):
+            raise click.BadParameter(f"{value!r} is a directory")
         folder = os.path.dirname(os.path.abspath(value))
         if not os.path.isdir(folder):
             raise click.BadParameter(f"{value!r}: folder {folder!r} does not exist")

@@ -32,7 +32,12 @@ def unwrap(input_path, output, method, boundary, iterations, report, as_json):
     The output keeps the input's vertices exactly (order, count, values); UVs
     are written as vt with f v/vt (OBJ) or texture coordinates (PLY).
     """
+    import os
+
     from ..unwrap import unwrap_file
+
+    if report and os.path.abspath(report) == os.path.abspath(output):
+        raise click.UsageError("--report must not be the output mesh")
 
     rep = unwrap_file(input_path, output, method=method, boundary=boundary, iterations=iterations, report=report)
     for r in rep["repairs"]:

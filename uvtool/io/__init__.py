@@ -2,9 +2,9 @@
 
 from .read import MeshData, read_mesh, MESH_FORMATS
 from .repair import clean_mesh, CleanMesh
-from .write import write_obj, write_ply, write_mesh, write_json, atomic_write
+from .write import write_obj, write_ply, write_mesh, write_json, atomic_write, check_output_path
 
 __all__ = [
     "MeshData", "read_mesh", "MESH_FORMATS", "clean_mesh", "CleanMesh",
-    "write_obj", "write_ply", "write_mesh", "write_json", "atomic_write",
+    "write_obj", "write_ply", "write_mesh", "write_json", "atomic_write", "check_output_path",
 ]

@@ -1,6 +1,7 @@
 """Reading meshes through trimesh, keeping vertex order and count as in the file."""
 
 import os
+import re
 import warnings
 from dataclasses import dataclass, field
 
@@ -60,6 +61,19 @@ def _check_file(path):
     return file_type
 
 
+# a face line with an index token of 0 (OBJ indices start at 1; negatives count back)
+_OBJ_ZERO_INDEX = re.compile(rb"(?m)^f(?:[ \t]+\S+)*?[ \t]+-?0+(?:/\S*)?(?=[ \t]*\r?$|[ \t])")
+
+
+def _check_obj_indices(path):
+    with open(path, "rb") as fh:
+        data = fh.read()
+    m = _OBJ_ZERO_INDEX.search(data)
+    if m:
+        line = data.count(b"\n", 0, m.start()) + 1
+        raise InputError(f"face index 0 on line {line} (OBJ indices start at 1)", path)
+
+
 def _load(path, file_type, **kwargs):
     import trimesh
 
@@ -112,7 +126,10 @@ def read_mesh(path, with_uv=False):
     """
     path = os.fspath(path)
     file_type = _check_file(path)
-    kwargs = {"maintain_order": True} if file_type == "obj" else {}
+    kwargs = {}
+    if file_type == "obj":
+        _check_obj_indices(path)
+        kwargs = {"maintain_order": True}
     mesh = _load(path, file_type, **kwargs)
     V = np.asarray(mesh.vertices, dtype=np.float64)
     F = np.asarray(mesh.faces)

@@ -10,6 +10,16 @@ import numpy as np
 from ..errors import InputError
 
 
+def check_output_path(path):
+    """Raise InputError unless `path` can be written: its folder exists and it is not a folder."""
+    path = os.fspath(path)
+    if os.path.isdir(path):
+        raise InputError("output path is a directory", path)
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise InputError("output folder does not exist", path)
+
+
 @contextlib.contextmanager
 def atomic_write(path, mode="w"):
     """Open a temporary file beside `path`; rename it over `path` only on success.
@@ -18,9 +28,8 @@ def atomic_write(path, mode="w"):
     is ever left at `path`.
     """
     path = os.fspath(path)
+    check_output_path(path)
     folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise InputError("output folder does not exist", path)
     fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=folder)
     try:
         with os.fdopen(fd, mode) as fh:

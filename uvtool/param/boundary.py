@@ -21,18 +21,26 @@ def boundary_to_circle(V, loop):
     return np.stack([np.cos(t), np.sin(t)], axis=1)
 
 
-def boundary_to_square(V, loop):
-    """Positions on the unit square's perimeter by chord length, counter-clockwise, (k, 2).
+#: outward bow of each side of the "square" boundary, as a fraction of the side length
+SQUARE_BOW = 0.01
 
-    The loop's start goes to corner (0, 0); corners sit at quarter lengths, so a
-    vertex lands on each corner only if one happens to be there (the boundary
-    polygon then cuts the corner with a chord, still convex).
+
+def boundary_to_square(V, loop, bow=SQUARE_BOW):
+    """Positions on a unit square's perimeter by chord length, counter-clockwise, (k, 2).
+
+    The loop's start goes to corner (0, 0); corners sit at quarter lengths. Each
+    side is bowed outward by `bow` (a parabola of that height at its middle) so
+    the boundary polygon is *strictly* convex: on a straight side, an interior
+    edge joining two vertices of the same side would collapse the faces it cuts
+    off, and Tutte's theorem (bijectivity) needs strict convexity there.
     """
     s = 4 * _chord_parameter(V, loop)
     side = np.minimum(np.floor(s).astype(int), 3)
     f = s - side
     corners = np.array([[0.0, 0], [1, 0], [1, 1], [0, 1], [0, 0]])
-    return corners[side] + f[:, None] * (corners[side + 1] - corners[side])
+    outward = np.array([[0.0, -1], [1, 0], [0, 1], [-1, 0]])
+    P = corners[side] + f[:, None] * (corners[side + 1] - corners[side])
+    return P + (bow * 4 * f * (1 - f))[:, None] * outward[side]
 
 
 SHAPES = {"circle": boundary_to_circle, "square": boundary_to_square}

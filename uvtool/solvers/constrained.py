@@ -42,7 +42,8 @@ class FixedSolver:
         Qu = Q[self.unknown]
         self.Q_uu = Qu[:, self.unknown]
         self.Q_uk = Qu[:, self.known]
-        self.factor = (SPDSolver if spd else LUSolver)(self.Q_uu)
+        # every unknown may be fixed (a disk with no interior vertex): nothing to factor
+        self.factor = (SPDSolver if spd else LUSolver)(self.Q_uu) if len(self.unknown) else None
 
     def solve(self, values, c=None):
         """Minimizer with ``x[known] = values``; values (k,) or (k, d), c like x or None."""
@@ -53,7 +54,7 @@ class FixedSolver:
             rhs = rhs - np.asarray(c, dtype=np.float64)[self.unknown]
         x = np.empty(shape)
         x[self.known] = values
-        x[self.unknown] = self.factor.solve(rhs) if len(self.unknown) else rhs
+        x[self.unknown] = self.factor.solve(rhs) if self.factor is not None else rhs
         return x
 
 

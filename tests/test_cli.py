@@ -1,0 +1,573 @@
+"""The command line, end to end: exit codes, stderr format, outputs and the no-partial-output rule.
+
+Most tests drive the CLI in-process through ``uvtool.cli.main.main(argv)``, which
+returns the exit code, and read stdout/stderr with ``capfd`` (file-descriptor
+level, so output of C extensions would show up too). A few run a real process
+(``python -m uvtool``) to check the process exit code and that no traceback
+reaches the user.
+
+Error output format (as the CLI really prints it):
+
+* errors from uvtool itself: exactly one stderr line, ``uvtool: error: <file>: <problem>``;
+* click usage errors (bad option value, missing option, unknown command): click's
+  own three-line form ``Usage: ...`` / ``Try '... --help' for help.`` / ``Error: ...``
+  (plus a blank line), exit code 2.
+"""
+
+import json
+import os
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import uvtool
+from conftest import ROOT, shared_mesh, shared_meshes
+from uvtool.cli.main import main
+from uvtool.param import METHODS
+
+SAMPLES = ROOT / "sample_meshes"
+PLANAR = SAMPLES / "planar-disk.obj"
+ALL_METHODS = sorted(METHODS)
+
+
+# ---------------------------------------------------------------------------- helpers
+
+
+def run(capfd, *args):
+    """Run the CLI in-process; returns (exit code, stdout, stderr)."""
+    code = main([os.fspath(a) for a in args])
+    out, err = capfd.readouterr()
+    return code, out, err
+
+
+def assert_uvtool_error(err, *fragments):
+    """stderr is exactly one line ``uvtool: error: ...`` that mentions every fragment."""
+    assert "Traceback" not in err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1, f"expected one stderr line, got {lines!r}"
+    assert lines[0].startswith("uvtool: error:"), lines[0]
+    for frag in fragments:
+        assert frag in lines[0], f"{frag!r} not in {lines[0]!r}"
+    return lines[0]
+
+
+def assert_usage_error(err, *fragments):
+    """stderr is one line ``uvtool: error: <click's message> (see '... --help')``."""
+    line = assert_uvtool_error(err, *fragments)
+    assert "--help" in line, line
+    return line
+
+
+def v_lines(path):
+    with open(path, "rb") as fh:
+        return [line for line in fh.read().splitlines() if line.startswith(b"v ")]
+
+
+def obj_vt(path):
+    with open(path) as fh:
+        return np.array([[float(x) for x in line.split()[1:3]] for line in fh if line.startswith("vt ")])
+
+
+def obj_faces(path):
+    """(v, vt) 0-based corner indices of each ``f v/vt v/vt v/vt`` line."""
+    faces = []
+    with open(path) as fh:
+        for line in fh:
+            if line.startswith("f "):
+                faces.append([[int(i) - 1 for i in c.split("/")[:2]] for c in line.split()[1:]])
+    return np.array(faces, dtype=np.int64)
+
+
+def read_ply(path):
+    """Minimal reader for the binary little-endian PLY that uvtool writes.
+
+    Returns (vertex structured array, face structured array, header lines).
+    """
+    data = pathlib.Path(path).read_bytes()
+    end = data.index(b"end_header\n") + len(b"end_header\n")
+    header = data[:end].decode("ascii").splitlines()
+    assert header[0] == "ply" and header[1] == "format binary_little_endian 1.0", header
+    elements, current = [], None
+    for line in header[2:]:
+        tok = line.split()
+        if tok[0] == "element":
+            current = [tok[1], int(tok[2]), []]
+            elements.append(current)
+        elif tok[0] == "property":
+            current[2].append(tok[1:])
+    types = {"double": "<f8", "float": "<f4", "int": "<i4", "uchar": "u1"}
+    (vname, nv, vprops), (fname, nf, fprops) = elements
+    assert (vname, fname) == ("vertex", "face")
+    vdt = [(p[1], types[p[0]]) for p in vprops]
+    # uvtool writes fixed-length lists: 3 vertex indices, optionally 6 texcoords
+    fdt = []
+    for p in fprops:
+        assert p[0] == "list"
+        size = 3 if p[3] == "vertex_indices" else 6
+        fdt += [(p[3] + "_n", types[p[1]]), (p[3], types[p[2]], size)]
+    verts = np.frombuffer(data, dtype=vdt, count=nv, offset=end)
+    faces = np.frombuffer(data, dtype=fdt, count=nf, offset=end + verts.nbytes)
+    assert end + verts.nbytes + faces.nbytes == len(data), "trailing bytes after the face list"
+    return verts, faces, header
+
+
+def input_vertices(path):
+    """The input OBJ's vertex coordinates, parsed as floats in file order."""
+    return np.array([[float(x) for x in line.split()[1:4]] for line in v_lines(path)])
+
+
+def assert_nothing_written(folder, before=()):
+    """No output, no report, no temporary file: the folder holds only what it held before."""
+    left = sorted(p.name for p in folder.iterdir())
+    assert left == sorted(before), f"files left behind: {left}"
+
+
+@pytest.fixture
+def outdir(tmp_path):
+    d = tmp_path / "out"
+    d.mkdir()
+    return d
+
+
+def write(path, text):
+    path.write_text(text)
+    return path
+
+
+# ---------------------------------------------------------------------------- version and help
+
+
+def test_version(capfd):
+    code, out, err = run(capfd, "--version")
+    assert code == 0
+    assert out.strip() == f"uvtool, version {uvtool.__version__}"
+    assert err == ""
+
+
+@pytest.mark.parametrize("flag", ["--help", "-h"])
+def test_help_lists_commands(capfd, flag):
+    code, out, err = run(capfd, flag)
+    assert code == 0
+    assert out.startswith("Usage: uvtool")
+    for cmd in ("unwrap", "stats", "--version", "--verbose", "--quiet"):
+        assert cmd in out
+    assert "Exit codes" in out
+    assert err == ""
+
+
+def test_unwrap_help_lists_methods_and_options(capfd):
+    code, out, err = run(capfd, "unwrap", "--help")
+    assert code == 0
+    assert out.startswith("Usage: uvtool unwrap")
+    for name in ALL_METHODS:
+        assert name in out
+    for opt in ("--output", "--method", "--boundary", "--iterations", "--report", "--json", "circle", "square"):
+        assert opt in out
+    assert err == ""
+
+
+# ---------------------------------------------------------------------------- successful unwraps
+
+
+@pytest.mark.parametrize("ext", [".obj", ".ply"])
+@pytest.mark.parametrize("method", ALL_METHODS)
+def test_unwrap_planar_disk(capfd, outdir, method, ext):
+    """Each method, OBJ and PLY: exit 0, vertices kept exactly, UVs in [0,1]^2, report sane, stats agree."""
+    out = outdir / f"uv{ext}"
+    rep_path = outdir / "report.json"
+    code, stdout, err = run(capfd, "unwrap", PLANAR, "-o", out, "--method", method, "--report", rep_path)
+    assert code == 0, err
+    assert "Traceback" not in err and "error" not in err
+    assert_nothing_written(outdir, before=[out.name, rep_path.name])  # also: no temp files left
+
+    n_in = len(v_lines(PLANAR))
+    if ext == ".obj":
+        # vertex order contract: the v lines are the input's, byte for byte, in order
+        assert v_lines(out) == v_lines(PLANAR)
+        uv = obj_vt(out)
+        faces = obj_faces(out)
+        assert faces[:, :, 0].max() < n_in and faces[:, :, 1].max() < len(uv) and faces.min() >= 0
+    else:
+        verts, faces, header = read_ply(out)
+        assert len(verts) == n_in
+        V = np.stack([verts["x"], verts["y"], verts["z"]], axis=1)
+        assert np.array_equal(V, input_vertices(PLANAR))  # exact doubles, in order
+        assert "s" in verts.dtype.names, header  # no seams on a disk: per-vertex UVs
+        uv = np.stack([verts["s"], verts["t"]], axis=1)
+        assert faces["vertex_indices"].max() < n_in
+    assert len(uv) == n_in
+    assert np.all(np.isfinite(uv))
+    assert uv.min() >= 0.0 and uv.max() <= 1.0
+
+    rep = json.loads(rep_path.read_text())
+    assert rep["method"] == method
+    assert rep["output"] == str(out)
+    assert rep["mesh"]["vertices"] == n_in
+    assert rep["repairs"] == []
+    assert rep["topology"]["boundary_loops"] == 1
+    m = rep["metrics"]
+    assert m["flipped"] == 0
+    assert m["faces"] == rep["mesh"]["faces"]
+    assert rep["uv"]["scale"] > 0
+
+    # `uvtool stats` on the written file measures the same map
+    code, stdout, err = run(capfd, "stats", out)
+    assert code == 0, err
+    stats = json.loads(stdout)
+    assert stats["faces"] == m["faces"]
+    assert set(stats["metrics"]) == set(m)
+    for key, value in m.items():
+        if value is None or isinstance(value, int):
+            assert stats["metrics"][key] == value, key
+        else:
+            assert stats["metrics"][key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+
+
+@pytest.mark.parametrize("boundary", ["circle", "square"])
+def test_unwrap_fixed_boundary_shapes(capfd, outdir, boundary):
+    rep_path = outdir / "r.json"
+    code, _, err = run(capfd, "unwrap", SAMPLES / "bumpy-disk.obj", "-o", outdir / "uv.obj", "-m", "tutte",
+                       "--boundary", boundary, "--report", rep_path)
+    assert code == 0, err
+    rep = json.loads(rep_path.read_text())
+    assert rep["options"]["boundary"] == boundary
+    assert rep["metrics"]["flipped"] == 0
+
+
+def test_json_flag_prints_the_report(capfd, outdir):
+    rep_path = outdir / "r.json"
+    code, stdout, err = run(capfd, "unwrap", PLANAR, "-o", outdir / "uv.obj", "-m", "lscm", "--report", rep_path,
+                            "--json")
+    assert code == 0, err
+    assert json.loads(stdout) == json.loads(rep_path.read_text())
+
+
+@pytest.mark.parametrize("method", ALL_METHODS)
+def test_unwrap_is_deterministic(capfd, tmp_path, method):
+    """Two runs of the same unwrap give byte-identical OBJ and PLY files."""
+    for ext in (".obj", ".ply"):
+        outs = []
+        for k in (1, 2):
+            d = tmp_path / f"run{k}"
+            d.mkdir(exist_ok=True)
+            outs.append(d / f"uv{ext}")
+            code, _, err = run(capfd, "unwrap", SAMPLES / "bumpy-disk.obj", "-o", outs[-1], "-m", method)
+            assert code == 0, err
+        assert outs[0].read_bytes() == outs[1].read_bytes()
+
+
+# ---------------------------------------------------------------------------- real process
+
+
+def _subprocess(args, cwd):
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    return subprocess.run([sys.executable, "-m", "uvtool", *map(os.fspath, args)], cwd=cwd, env=env,
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_real_process_exit_codes_and_no_traceback(capfd, tmp_path):
+    """`python -m uvtool` as a real process: exit codes reach the OS; stderr never holds a traceback.
+
+    The success run is also compared byte for byte with the same unwrap done
+    in-process (a different interpreter, hence a different hash seed).
+    """
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    r = _subprocess(["unwrap", PLANAR, "-o", tmp_path / "a" / "uv.obj", "-m", "slim"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "Traceback" not in r.stderr
+    code, _, err = run(capfd, "unwrap", PLANAR, "-o", tmp_path / "b" / "uv.obj", "-m", "slim")
+    assert code == 0, err
+    assert (tmp_path / "a" / "uv.obj").read_bytes() == (tmp_path / "b" / "uv.obj").read_bytes()
+
+    r = _subprocess(["--version"], tmp_path)
+    assert r.returncode == 0 and r.stdout.strip() == f"uvtool, version {uvtool.__version__}"
+
+    bad = write(tmp_path / "nan.obj", "v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n")
+    r = _subprocess(["unwrap", bad, "-o", tmp_path / "b" / "bad.obj"], tmp_path)
+    assert r.returncode == 2
+    assert_uvtool_error(r.stderr, "nan.obj", "non-finite")
+    assert not (tmp_path / "b" / "bad.obj").exists()
+
+    r = _subprocess(["unwrap", PLANAR, "-o", tmp_path / "b" / "bad.obj", "--method", "nope"], tmp_path)
+    assert r.returncode == 2
+    assert_usage_error(r.stderr, "--method", "nope")
+    assert not (tmp_path / "b" / "bad.obj").exists()
+
+
+# ---------------------------------------------------------------------------- bad input
+
+
+def _planar_text():
+    return PLANAR.read_text()
+
+
+def _random_bytes(seed, n=4096):
+    return np.random.default_rng(seed).integers(0, 256, n, dtype=np.uint8).tobytes()
+
+
+def _random_text(seed, n=4096):
+    """Printable garbage made of OBJ-ish tokens (no NUL bytes, so it reaches the parser)."""
+    alphabet = np.frombuffer(b"vf 0123456789.-e/\n#", dtype=np.uint8)
+    return bytes(np.random.default_rng(seed).choice(alphabet, n))
+
+
+def _nan_mesh():
+    lines = _planar_text().splitlines()
+    i = [k for k, line in enumerate(lines) if line.startswith("v ")][10]
+    lines[i] = "v 0.1 nan 0.0"
+    return "\n".join(lines) + "\n"
+
+
+def _face_out_of_range():
+    lines = _planar_text().splitlines()
+    i = [k for k, line in enumerate(lines) if line.startswith("f ")][5]
+    lines[i] = "f 1 2 100000"
+    return "\n".join(lines) + "\n"
+
+
+BAD_FILES = {
+    # name: (file name, bytes, fragment of the error message)
+    "empty": ("empty.obj", b"", "empty"),
+    "random-bytes-obj": ("noise.obj", _random_bytes(0), "noise.obj"),
+    "random-bytes-ply": ("noise.ply", _random_bytes(1), "noise.ply"),
+    "random-bytes-stl": ("noise.stl", _random_bytes(2), "noise.stl"),
+    "random-bytes-off": ("noise.off", _random_bytes(3), "noise.off"),
+    "random-text-obj": ("noise.obj", _random_text(4), "noise.obj"),
+    "nan-coordinates": ("nan.obj", _nan_mesh().encode(), "non-finite"),
+    "inf-coordinate": ("inf.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv inf 1 0\nf 1 2 3\nf 2 4 3\n", "non-finite"),
+    "face-index-out-of-range": ("oor.obj", _face_out_of_range().encode(), "out of"),
+    "no-faces": ("points.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\n", "no faces"),
+    "unknown-extension": ("mesh.xyz", _planar_text().encode(), "unknown mesh format"),
+    "all-faces-degenerate": ("flat.obj", b"v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n", "no usable faces"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_FILES))
+def test_bad_input_file(capfd, tmp_path, outdir, case):
+    """Malformed input: one-line error naming the file, exit 2, and nothing written."""
+    name, data, fragment = BAD_FILES[case]
+    inp = tmp_path / name
+    inp.write_bytes(data)
+    code, out, err = run(capfd, "unwrap", inp, "-o", outdir / "uv.obj", "--report", outdir / "r.json")
+    assert code == 2
+    assert_uvtool_error(err, str(inp), fragment)
+    assert out == ""
+    assert_nothing_written(outdir)
+
+
+def test_obj_face_index_zero_is_refused(capfd, tmp_path, outdir):
+    inp = write(tmp_path / "zero.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 2 4 3\nf 0 2 3\n")
+    code, _, err = run(capfd, "unwrap", inp, "-o", outdir / "uv.obj", "-m", "lscm")
+    assert code == 2
+    assert_uvtool_error(err, "zero.obj")
+    assert_nothing_written(outdir)
+
+
+def test_missing_file(capfd, tmp_path, outdir):
+    code, _, err = run(capfd, "unwrap", tmp_path / "nope.obj", "-o", outdir / "uv.obj")
+    assert code == 2
+    assert_uvtool_error(err, "nope.obj", "not found")
+    assert_nothing_written(outdir)
+
+
+def test_input_is_a_directory(capfd, tmp_path, outdir):
+    d = tmp_path / "dir.obj"
+    d.mkdir()
+    code, _, err = run(capfd, "unwrap", d, "-o", outdir / "uv.obj")
+    assert code == 2
+    assert_usage_error(err, "INPUT", "dir.obj", "is a directory")  # click's Path(dir_okay=False) check
+    assert_nothing_written(outdir)
+
+
+@pytest.mark.parametrize("args, fragments", [
+    (["-o", "{out}/uv.xyz"], ["--output", "unsupported extension"]),
+    (["-o", "{out}/uv"], ["--output", "unsupported extension"]),
+    (["-o", "{out}/missing/uv.obj"], ["--output", "does not exist"]),
+    (["-o", "{out}/uv.obj", "--method", "bogus"], ["--method", "bogus"]),
+    (["-o", "{out}/uv.obj", "--boundary", "hexagon"], ["--boundary", "hexagon"]),
+    (["-o", "{out}/uv.obj", "--iterations", "0"], ["--iterations"]),
+    (["-o", "{out}/uv.obj", "--iterations", "many"], ["--iterations"]),
+    ([], ["Missing option", "--output"]),
+])
+def test_usage_errors(capfd, outdir, args, fragments):
+    """Bad options are click usage errors: exit 2, click's format, no output and no missing folder created."""
+    args = [a.format(out=outdir) for a in args]
+    code, out, err = run(capfd, "unwrap", PLANAR, *args)
+    assert code == 2
+    assert_usage_error(err, *fragments)
+    assert out == ""
+    assert_nothing_written(outdir)
+
+
+def test_unknown_command(capfd):
+    code, _, err = run(capfd, "flatten", str(PLANAR))
+    assert code == 2
+    assert_usage_error(err, "No such command")
+
+
+def test_failure_leaves_an_existing_output_untouched(capfd, tmp_path, outdir):
+    out = outdir / "uv.obj"
+    out.write_text("previous result\n")
+    inp = write(tmp_path / "nan.obj", _nan_mesh())
+    code, _, err = run(capfd, "unwrap", inp, "-o", out)
+    assert code == 2
+    assert_uvtool_error(err)
+    assert out.read_text() == "previous result\n"
+    assert_nothing_written(outdir, before=[out.name])
+
+
+def test_report_in_missing_folder_writes_nothing(capfd, outdir):
+    code, _, err = run(capfd, "unwrap", PLANAR, "-o", outdir / "uv.obj", "--report", outdir / "missing" / "r.json")
+    assert code == 2
+    assert "Traceback" not in err
+    assert_nothing_written(outdir)
+
+
+def test_output_is_a_directory(capfd, outdir):
+    target = outdir / "uv.obj"
+    target.mkdir()
+    code, _, err = run(capfd, "unwrap", PLANAR, "-o", target)
+    assert "Traceback" not in err
+    assert_nothing_written(outdir, before=[target.name])  # temp file removed (this part holds)
+    assert code == 2
+    assert "internal error" not in err
+
+
+def test_report_path_equal_to_output_is_refused(capfd, outdir):
+    out = outdir / "uv.obj"
+    code, _, err = run(capfd, "unwrap", PLANAR, "-o", out, "--report", out)
+    assert code == 2
+    assert not out.exists()
+
+
+def test_stats_errors(capfd, tmp_path):
+    # a mesh without texture coordinates
+    code, out, err = run(capfd, "stats", PLANAR)
+    assert code == 2
+    assert_uvtool_error(err, "planar-disk.obj", "no texture coordinates")
+    assert out == ""
+    code, out, err = run(capfd, "stats", tmp_path / "nope.obj")
+    assert code == 2
+    assert_uvtool_error(err, "nope.obj", "not found")
+
+
+# ---------------------------------------------------------------------------- shared real meshes
+
+#: dirty meshes that are a single disk once repaired (degenerate faces set aside), so unwrap succeeds
+DIRTY_REPAIRABLE = {"xatlas-degenerate_edge.obj", "xatlas-zero_length_edge.obj"}
+
+#: the others are refused; fragment of the diagnosis each must give
+DIRTY_REFUSED = {
+    "chair-nonmanifold.obj": "not edge-manifold",
+    "degenerated.obj": "not edge-manifold",
+    "featuretype-cad.stl": "boundary loops",
+    "inverted-triangles.obj": "boundary loops",
+    "moebius-nonorientable.obj": "not orientable",
+    "soup.stl": "connected components",
+    "teapot-pinch.obj": "connected components",
+    "truck-50parts-nonmanifold.obj": "not edge-manifold",
+    "wallhole-zeroarea.obj": "connected components",
+    "xatlas-double_sided.obj": "connected components",
+    "xatlas-duplicate_edge.obj": "connected components",
+    "xatlas-zero_area_face.obj": "no usable faces",
+}
+
+
+
+def _dirty_params():
+    params = []
+    for p in shared_meshes("dirty"):
+        marks = []
+        params.append(pytest.param(p, id=p.name, marks=marks))
+    return params
+
+
+@pytest.mark.parametrize("path", _dirty_params())
+def test_dirty_meshes(capfd, outdir, path):
+    """Every dirty mesh, default method: either refused cleanly (exit 2, one line, nothing written) or
+    repaired and unwrapped (exit 0, repairs listed, vertices kept, no flips).
+
+    Meshes not in the tables above (added to ../shared later) are expected to be refused.
+    """
+    out, rep_path = outdir / "uv.obj", outdir / "r.json"
+    code, stdout, err = run(capfd, "unwrap", path, "-o", out, "--report", rep_path)
+    assert "Traceback" not in err
+    if path.name in DIRTY_REPAIRABLE:
+        assert code == 0, err
+        rep = json.loads(rep_path.read_text())
+        assert rep["repairs"], "repairs must be listed in the report"
+        assert all(r["count"] > 0 and r["detail"] for r in rep["repairs"])
+        assert rep["metrics"]["flipped"] == 0
+        assert np.array_equal(input_vertices(out), input_vertices(path))  # same values, same order, same count
+        uv = obj_vt(out)
+        assert uv.min() >= 0 and uv.max() <= 1
+        assert_nothing_written(outdir, before=[out.name, rep_path.name])
+    else:
+        assert code == 2, err
+        fragment = DIRTY_REFUSED.get(path.name, "")
+        assert_uvtool_error(err, path.name, fragment)
+        assert stdout == ""
+        assert_nothing_written(outdir)
+
+
+@pytest.mark.parametrize("name", sorted(DIRTY_REPAIRABLE))
+def test_dirty_repairable_with_lscm(capfd, caplog, outdir, name):
+    """The repairable dirty meshes with a method unaffected by the empty-interior bug: the full success
+    contract (repairs listed and logged, unreferenced vertex kept, UVs for every written face)."""
+    path = shared_mesh(f"dirty/{name}")
+    out, rep_path = outdir / "uv.obj", outdir / "r.json"
+    code, stdout, err = run(capfd, "unwrap", path, "-o", out, "-m", "lscm", "--report", rep_path)
+    assert code == 0, err
+    rep = json.loads(rep_path.read_text())
+    kinds = {r["repair"] for r in rep["repairs"]}
+    assert "ignored_unreferenced_vertices" in kinds
+    assert kinds & {"dropped_faces_repeated_vertex", "dropped_faces_zero_area"}
+    assert rep["mesh"]["used_faces"] == 1 and rep["mesh"]["faces"] == 2
+    # and logged (in-process the log records go to pytest's handler, not to stderr)
+    assert any("repaired" in r.getMessage() for r in caplog.records if r.name == "uvtool")
+    assert rep["metrics"]["flipped"] == 0 and rep["metrics"]["degenerate_uv"] == 0
+    assert np.array_equal(input_vertices(out), input_vertices(path))
+    uv, faces = obj_vt(out), obj_faces(out)
+    assert len(faces) == 2  # the set-aside face is still written, with valid UV indices
+    assert faces[:, :, 1].max() < len(uv)
+    assert uv.min() >= 0 and uv.max() <= 1
+    assert_nothing_written(outdir, before=[out.name, rep_path.name])
+
+
+@pytest.mark.parametrize("method", ALL_METHODS)
+@pytest.mark.parametrize("mesh", ["triangle", "quad"])
+def test_disk_without_interior_vertices(capfd, tmp_path, outdir, method, mesh):
+    """A disk whose vertices are all on the boundary (one triangle; two triangles) unwraps with every method."""
+    text = {"triangle": "v 0 0 0\nv 1 0 0\nv 0 1 0.5\nf 1 2 3\n",
+            "quad": "v 0 0 0\nv 1 0 0\nv 1 1 0.2\nv 0 1 0\nf 1 2 3\nf 1 3 4\n"}[mesh]
+    inp = write(tmp_path / f"{mesh}.obj", text)
+    out, rep_path = outdir / "uv.obj", outdir / "r.json"
+    code, _, err = run(capfd, "unwrap", inp, "-o", out, "-m", method, "--report", rep_path)
+    assert code == 0, err
+    rep = json.loads(rep_path.read_text())
+    assert rep["metrics"]["flipped"] == 0 and rep["metrics"]["degenerate_uv"] == 0
+    uv = obj_vt(out)
+    assert uv.min() >= 0 and uv.max() <= 1
+
+
+@pytest.mark.parametrize("rel", ["disk/annulus.obj", "disk/beetle-11holes.obj"])
+def test_several_boundary_loops_are_refused(capfd, outdir, rel):
+    path = shared_mesh(rel)
+    code, _, err = run(capfd, "unwrap", path, "-o", outdir / "uv.obj", "--report", outdir / "r.json")
+    assert code == 2
+    assert_uvtool_error(err, path.name, "boundary loops")
+    assert_nothing_written(outdir)
+
+
+@pytest.mark.parametrize("rel", ["closed/spot-low.obj", "closed/double-torus.obj"])
+def test_closed_surfaces_are_refused(capfd, outdir, rel):
+    path = shared_mesh(rel)
+    code, _, err = run(capfd, "unwrap", path, "-o", outdir / "uv.obj", "--report", outdir / "r.json")
+    assert code == 2
+    assert_uvtool_error(err, path.name, "closed surface")
+    assert_nothing_written(outdir)
