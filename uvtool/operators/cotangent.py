@@ -47,7 +47,8 @@ def cotangent_stiffness(V, F, n=None):
     I = np.concatenate([F[:, 1], F[:, 2], F[:, 0]])
     J = np.concatenate([F[:, 2], F[:, 0], F[:, 1]])
     W = np.concatenate([C[:, 0], C[:, 1], C[:, 2]])
-    off = sp.coo_matrix((-W, (I, J)), shape=(n, n))
-    off = off + off.T
-    diag = -np.asarray(off.sum(axis=1)).ravel()
-    return (off + sp.diags(diag)).tocsr()
+    # one COO pass: both off-diagonal entries of each edge, and its share of both diagonals
+    rows = np.concatenate([I, J, I, J])
+    cols = np.concatenate([J, I, I, J])
+    vals = np.concatenate([-W, -W, W, W])
+    return sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
