@@ -3,23 +3,24 @@
 import numpy as np
 import scipy.sparse as sp
 
-from .geometry import doublearea, edge_lengths
 
 
 def cotangent_weights(V, F):
     """Cotangent of the angle at each corner, (m, 3) float64.
 
-    Computed from edge lengths (works in 2D and 3D): cot(a_i) = (l_j^2 + l_k^2 - l_i^2) / (4 A).
-    Degenerate faces get zero cotangents, so they contribute nothing.
+    ``cot(a_i) = <e_j, e_k> / |e_j x e_k|`` with e_j, e_k the two edges leaving
+    corner i (works in 2D and 3D). Degenerate faces get zero cotangents, so they
+    contribute nothing.
     """
-    L = edge_lengths(V, F)
-    L2 = L * L
-    dblA = doublearea(V, F)
-    num = np.stack([L2[:, 1] + L2[:, 2] - L2[:, 0],
-                    L2[:, 2] + L2[:, 0] - L2[:, 1],
-                    L2[:, 0] + L2[:, 1] - L2[:, 2]], axis=1)
-    denom = 2.0 * dblA[:, None]
-    return np.divide(num, denom, out=np.zeros_like(num), where=denom > 0)
+    V = np.asarray(V, dtype=np.float64)
+    if V.shape[1] == 2:
+        V = np.hstack([V, np.zeros((len(V), 1))])
+    P0, P1, P2 = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    a, b, c = P2 - P1, P0 - P2, P1 - P0  # edges opposite corners 0, 1, 2
+    dbl = np.linalg.norm(np.cross(c, -b), axis=1)  # twice the area, the same |cross| at every corner
+    dots = np.stack([-np.einsum("ij,ij->i", b, c), -np.einsum("ij,ij->i", c, a),
+                     -np.einsum("ij,ij->i", a, b)], axis=1)
+    return np.divide(dots, dbl[:, None], out=np.zeros_like(dots), where=dbl[:, None] > 0)
 
 
 def cotangent_stiffness(V, F, n=None):

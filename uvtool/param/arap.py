@@ -25,7 +25,8 @@ def arap(V, F, iterations=100, tol=1e-6, init=None, info=None):
     iterations : int
         Maximum local/global iterations.
     tol : float
-        Stop when the energy drops by less than this fraction.
+        Stop when the energy drops by less than this fraction (or is below
+        1e-12 of the area: an isometry).
     init : (n, 2) float64, optional
     info : dict, optional
         Filled with ``iterations`` and ``energy`` (per iteration).
@@ -39,12 +40,15 @@ def arap(V, F, iterations=100, tol=1e-6, init=None, info=None):
     UV = lscm(V, F) if init is None else np.array(init, dtype=np.float64)
     S = triplets_to_csr(*assemble_scalar_stiffness(G, A, F, n), (n, n))
     pin = np.array([F[0, 0]])
+    area = float(A.sum())
     solver = FixedSolver(S, pin)
     energies = []
     for _ in range(iterations):
         J = jacobians(G, UV, F)
         R = closest_rotations(J)
         energies.append(arap_energy(J, R, A))
+        if energies[-1] <= 1e-12 * area:  # already an isometry (a developable input)
+            break
         if len(energies) > 1 and energies[-2] - energies[-1] <= tol * energies[-2]:
             break
         UV = solver.solve(UV[pin], c=-assemble_rhs(G, R, A, F, n))

@@ -3,40 +3,38 @@
 import numpy as np
 import scipy.sparse as sp
 
-from ..geometry import local_gradients
+from ..operators import cotangent_stiffness
+from ..operators.geometry import doublearea
+from ..topology.edges import directed_edges
 from ..solvers import FixedSolver
 
 
 def conformal_energy_matrix(V, F):
     """Matrix Q of the least squares conformal energy, ``E_C = 1/2 x^T Q x``.
 
-    ``x = [u; v]`` (2n,). Per face (Levy et al. 2002), with the gradients in the
-    face's own frame, ``E_C = 1/2 sum_f A_f ((u_x - v_y)^2 + (u_y + v_x)^2)``: the
-    squared violation of the Cauchy-Riemann equations. Q is symmetric positive
-    semi-definite; its kernel holds the translations (and, for degenerate inputs,
-    more).
+    ``x = [u; v]`` (2n,). Per face (Levy et al. 2002), with the gradients of the
+    hat functions in the face's own frame,
+    ``E_C = 1/2 sum_f A_f ((u_x - v_y)^2 + (u_y + v_x)^2)``: the squared violation of
+    the Cauchy-Riemann equations. Expanding the square per face, the u-u and v-v
+    blocks are ``sum_f A_f G_f G_f^T`` (the cotangent stiffness S) and the u-v block
+    is ``-sum_f A_f G_f x G_f``, which for every non-degenerate triangle is the
+    constant antisymmetric pattern ``-1/2`` on each half-edge i->j and ``+1/2`` on
+    j->i. Summed in exact arithmetic (halves add exactly), the contributions of an
+    interior edge's two faces cancel, so u and v couple only on the boundary, which
+    keeps the factor sparse. Q is symmetric positive semi-definite; its kernel
+    holds the translations.
 
     Returns
     -------
     Q : (2n, 2n) scipy.sparse.csr_matrix
     """
     n = len(V)
-    G, A = local_gradients(V, F)
-    a, b = G[:, :, 0], G[:, :, 1]  # (m, 3)
-
-    def outer(p, q):
-        return np.einsum("fk,fl->fkl", p, q) * A[:, None, None]
-
-    R = np.repeat(F, 3, axis=1).ravel()
-    C = np.tile(F, (1, 3)).ravel()
-    D = sp.coo_matrix(((outer(a, a) + outer(b, b)).ravel(), (R, C)), shape=(n, n)).tocsr()
-    X = sp.coo_matrix(((outer(b, a) - outer(a, b)).ravel(), (R, C)), shape=(n, n)).tocsr()
-    # Each interior edge's two faces contribute +-1/2 and cancel exactly in exact
-    # arithmetic (the image area lives on the boundary); drop the round-off left
-    # over so u and v couple only at the boundary, which keeps the factor sparse.
-    X.data[np.abs(X.data) < 1e-8] = 0.0
+    S = cotangent_stiffness(V, F)
+    H = directed_edges(F[doublearea(V, F) > 0])
+    X = sp.csr_matrix((np.r_[np.full(len(H), -0.5), np.full(len(H), 0.5)],
+                       (np.r_[H[:, 0], H[:, 1]], np.r_[H[:, 1], H[:, 0]])), shape=(n, n))
     X.eliminate_zeros()
-    return sp.bmat([[D, X], [X.T, D]], format="csr")
+    return sp.bmat([[S, X], [X.T, S]], format="csr")
 
 
 def solve_pinned(Q, V, F, pins=None, pin_uv=None):

@@ -35,7 +35,8 @@ def scp(V, F, iterations=200, tol=1e-10):
     iterations : int
         Maximum inverse iterations.
     tol : float
-        Stop when the Rayleigh quotient changes by less than this (relative).
+        Stop when the Rayleigh quotient changes by less than this (relative), or
+        the normalized iterate turns by less than this (1 - cos).
 
     Returns
     -------
@@ -66,9 +67,13 @@ def scp(V, F, iterations=200, tol=1e-10):
     x = project(np.concatenate([u, v]))
     lam = x @ (Q @ x)
     for _ in range(iterations):
+        x_old = x
         x = project(solver.solve(bdiag * x))
         new = x @ (Q @ x)
-        done = abs(new - lam) <= tol * max(abs(new), 1e-300)
+        # converged when the Rayleigh quotient settles or the B-unit vector stops
+        # turning (near-planar inputs have lambda ~ 0, where a relative test never ends)
+        cos = abs(x @ (bdiag * x_old))
+        done = abs(new - lam) <= tol * max(abs(new), 1e-300) or 1.0 - cos <= tol
         lam = new
         if done:
             break

@@ -67,16 +67,27 @@ class _Proxy:
     """
 
     def __init__(self, G, A, F, n):
-        self.G, self.A, self.F, self.n = G, A, F, n
-        K = np.einsum("fki,fli->fkl", G, G) * A[:, None, None]
+        self.n = n
+        m = len(F)
+        K = (np.einsum("fki,fli->fkl", G, G) * A[:, None, None]).reshape(m, 9)
         rows = np.repeat(F, 3, axis=1).ravel()
         cols = np.tile(F, (1, 3)).ravel()
-        self.up = rows <= cols
-        self.K = K.reshape(len(F), 9)
+        face = np.repeat(np.arange(m), 9)
+        up = rows <= cols
         diag = np.arange(n)
         # upper triangle of the u-u (and v-v) block plus its diagonal; the full v-u block
-        self.block = TripletPattern(np.r_[rows[self.up], diag], np.r_[cols[self.up], diag], n)
-        self.coupling = TripletPattern(rows, cols, n)
+        block = TripletPattern(np.r_[rows[up], diag], np.r_[cols[up], diag], n)
+        coupling = TripletPattern(rows, cols, n)
+        self.block, self.coupling = block, coupling
+        # re-assembly as sparse products: data = M @ (per-face weight), plus the proximal diagonal
+        self.M_block = block.gather_matrix(np.r_[K.ravel()[up], np.zeros(n)], np.r_[face[up], np.zeros(n, int)], m)
+        self.M_coupling = coupling.gather_matrix(K.ravel(), face, m)
+        self.diag_slots = block._slot[-n:]
+        self.trace_K = K[:, [0, 4, 8]].sum(axis=1)
+        # right-hand side as sparse products: rhs[:, r] = B0 @ T[:, r, 0] + B1 @ T[:, r, 1]
+        vert = F.ravel()
+        fk = np.repeat(np.arange(m), 3)
+        self.B = [sp.csr_matrix(((G[:, :, j] * A[:, None]).ravel(), (vert, fk)), shape=(n, m)) for j in (0, 1)]
 
     def assemble(self, U, s, Vt):
         """Blocks of the proxy Hessian and its right-hand side.
@@ -86,17 +97,27 @@ class _Proxy:
         ``[[Huu, Hvu^T], [Hvu, Hvv]] x = b``.
         """
         w2 = (s + 1) * (s ** 2 + 1) / s ** 3
-        P = np.matmul(U * w2[:, None, :], np.swapaxes(U, 1, 2))  # U diag(w2) U^T
+        w0, w1 = w2[:, 0], w2[:, 1]
+        u00, u01, u10, u11 = U[:, 0, 0], U[:, 0, 1], U[:, 1, 0], U[:, 1, 1]
+        # P = U diag(w2) U^T and T = P R with R = U Vt, written out (batched 2x2 matmul is slow)
+        p00 = u00 * u00 * w0 + u01 * u01 * w1
+        p01 = u00 * u10 * w0 + u01 * u11 * w1
+        p11 = u10 * u10 * w0 + u11 * u11 * w1
         R = np.matmul(U, Vt)
-        K, up = self.K, self.up
+        r00, r01, r10, r11 = R[:, 0, 0], R[:, 0, 1], R[:, 1, 0], R[:, 1, 1]
+        t00, t01 = p00 * r00 + p01 * r10, p00 * r01 + p01 * r11
+        t10, t11 = p01 * r00 + p11 * r10, p01 * r01 + p11 * r11
         # a tiny diagonal (proximal) term pins the translation null space
-        self.mu = 1e-10 * float(np.mean(K[:, [0, 4, 8]] * (P[:, 0, 0, None] + P[:, 1, 1, None])))
-        mu = np.full(self.n, self.mu)
-        Huu = self.block.csc(np.r_[(K * P[:, 0, 0, None]).ravel()[up], mu])
-        Hvv = self.block.csc(np.r_[(K * P[:, 1, 1, None]).ravel()[up], mu])
-        Hvu = self.coupling.csc((K * P[:, 1, 0, None]).ravel())
-        rhs = assemble_rhs(self.G, np.matmul(P, R), self.A, self.F, self.n)
-        return Huu, Hvv, Hvu, np.concatenate([rhs[:, 0], rhs[:, 1]])
+        self.mu = 1e-10 * float(np.mean(self.trace_K * (p00 + p11))) / 3
+        duu = self.M_block @ p00
+        dvv = self.M_block @ p11
+        duu[self.diag_slots] += self.mu
+        dvv[self.diag_slots] += self.mu
+        Huu, Hvv = self.block.from_data(duu), self.block.from_data(dvv)
+        Hvu = self.coupling.from_data(self.M_coupling @ p01)
+        B0, B1 = self.B
+        b = np.concatenate([B0 @ t00 + B1 @ t01, B0 @ t10 + B1 @ t11])
+        return Huu, Hvv, Hvu, b
 
 
 def _sym_matvec(H, x):

@@ -35,10 +35,13 @@ def _quiet_stderr():
         os.close(saved)
 
 
-#: systems up to this size go to the simplicial LDL^T backend under ``backend="auto"``;
-#: measured in benchmarks/solvers.py: on mesh Laplacians it factors 1.5-3x faster than
-#: cholespy's CHOLMOD below ~150k unknowns, CHOLMOD's supernodal code wins above.
-AUTO_LDL_MAX = 150_000
+#: systems up to this size go to the simplicial LDL^T backend under ``backend="auto"``.
+#: Measured in benchmarks/solvers.py (docs/benchmarks.md): on disk-like meshes (what
+#: unwrap factors) LDL takes 0.45-0.8x of CHOLMOD's time from 10k to 200k unknowns; on
+#: closed, sphere-like meshes with more fill CHOLMOD's supernodal code wins from ~40k
+#: (LDL 1.3x slower at 41k, 2.6x at 164k). cholespy ships the reference BLAS, which
+#: limits CHOLMOD. Size alone is a crude rule; callers that know better pass `backend`.
+AUTO_LDL_MAX = 250_000
 
 
 class SPDSolver:
@@ -205,5 +208,17 @@ class TripletPattern:
 
     def csc(self, vals):
         """The (n, n) csc matrix with these triplet values summed into the pattern."""
-        data = np.bincount(self._slot, weights=vals, minlength=len(self.indices))
+        return self.from_data(np.bincount(self._slot, weights=vals, minlength=len(self.indices)))
+
+    def from_data(self, data):
+        """The (n, n) csc matrix with `data` already in slot (CSC) order."""
         return sp.csc_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
+
+    def gather_matrix(self, weights, groups, n_groups):
+        """Sparse (slots, n_groups) matrix M with ``M @ p`` = the data of ``sum_g p_g * weights_g``.
+
+        For triplets whose values are a per-group scalar times fixed weights
+        (``vals = p[groups] * weights``), this turns re-assembly into one sparse
+        matrix-vector product.
+        """
+        return sp.csr_matrix((weights, (self._slot, groups)), shape=(len(self.indices), n_groups))

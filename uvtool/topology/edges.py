@@ -1,6 +1,7 @@
 """Edges of a triangle mesh."""
 
 import numpy as np
+import scipy.sparse as sp
 
 
 def directed_edges(F):
@@ -33,12 +34,20 @@ def edge_face_counts(F):
     return np.bincount(inv, minlength=len(E)), E
 
 
-def boundary_edges(F):
+def boundary_edges(F, n=None):
     """Directed boundary half-edges (consistent with face orientation), (b, 2) int64.
 
-    A boundary edge is one used by exactly one face.
+    A boundary edge is one used by exactly one face. Counted with sparse
+    matrices (linear-time COO to CSR) rather than a sort of all edges: with A the
+    directed half-edge counts, ``A .* (A + A^T)`` is 1 exactly on boundary half-edges
+    (2 on interior ones, more on non-manifold or inconsistently oriented ones).
+    Returned in row-major (source, target) order.
     """
+    if len(F) == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    n = int(F.max()) + 1 if n is None else n
     H = directed_edges(F)
-    E, inv = unique_edges(F)
-    counts = np.bincount(inv, minlength=len(E))
-    return H[counts[inv] == 1]
+    A = sp.csr_matrix((np.ones(len(H)), (H[:, 0], H[:, 1])), shape=(n, n))
+    E = A.multiply(A + A.T).tocoo()
+    keep = E.data == 1
+    return np.stack([E.row[keep], E.col[keep]], axis=1).astype(np.int64)
