@@ -29,28 +29,30 @@ def boundary_loops(F):
     B = boundary_edges(F)
     if len(B) == 0:
         return []
-    nxt = {}
-    src, counts = np.unique(B[:, 0], return_counts=True)
-    if np.any(counts > 1):
+    src = B[:, 0]
+    if len(np.unique(src)) != len(src):
+        _, counts = np.unique(src, return_counts=True)
         raise ValueError(f"{int(np.sum(counts > 1))} boundary vertices are pinch points")
-    order = np.argsort(B[:, 0])
-    succ_src = B[order, 0]
-    succ_dst = B[order, 1]
-    nxt = dict(zip(succ_src.tolist(), succ_dst.tolist()))
-    visited = set()
+    n = int(max(src.max(), B[:, 1].max())) + 1
+    nxt = np.full(n, -1, dtype=np.int64)
+    nxt[src] = B[:, 1]
+    nxt_list = nxt.tolist()  # plain ints: the pointer walk below is a tight Python loop
+    visited = np.zeros(n, dtype=bool)
     loops = []
-    for start in succ_src.tolist():
-        if start in visited:
+    for start in np.sort(src).tolist():
+        if visited[start]:
             continue
         loop = [start]
-        visited.add(start)
-        v = nxt[start]
+        v = nxt_list[start]
         while v != start:
-            if v in visited or v not in nxt:
+            if v < 0 or len(loop) > len(src):
                 raise ValueError("boundary edges do not form closed loops")
             loop.append(v)
-            visited.add(v)
-            v = nxt[v]
-        loops.append(np.array(loop, dtype=np.int64))
+            v = nxt_list[v]
+        arr = np.array(loop, dtype=np.int64)
+        if visited[arr].any():
+            raise ValueError("boundary edges do not form closed loops")
+        visited[arr] = True
+        loops.append(arr)
     loops.sort(key=lambda L: (-len(L), int(L[0])))
     return loops
