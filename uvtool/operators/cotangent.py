@@ -23,6 +23,21 @@ def cotangent_weights(V, F):
     return np.divide(dots, dbl[:, None], out=np.zeros_like(dots), where=dbl[:, None] > 0)
 
 
+def cotangent_triplets(V, F):
+    """COO triplets (rows, cols, vals) of the cotangent stiffness S, duplicates not summed.
+
+    Both off-diagonal entries of each face edge and their share of the diagonal;
+    summing them gives `cotangent_stiffness`. For callers that assemble a block of
+    S directly (e.g. only the free unknowns of a constrained solve).
+    """
+    C = 0.5 * cotangent_weights(V, F)
+    # corner i's cotangent weighs the opposite edge (j, k)
+    I = np.concatenate([F[:, 1], F[:, 2], F[:, 0]])
+    J = np.concatenate([F[:, 2], F[:, 0], F[:, 1]])
+    W = np.concatenate([C[:, 0], C[:, 1], C[:, 2]])
+    return np.concatenate([I, J, I, J]), np.concatenate([J, I, I, J]), np.concatenate([-W, -W, W, W])
+
+
 def cotangent_stiffness(V, F, n=None):
     """Cotangent stiffness matrix S (the notes' S), positive semi-definite.
 
@@ -43,13 +58,5 @@ def cotangent_stiffness(V, F, n=None):
     S : (n, n) scipy.sparse.csr_matrix, symmetric
     """
     n = len(V) if n is None else n
-    C = 0.5 * cotangent_weights(V, F)
-    # corner i's cotangent weighs the opposite edge (j, k)
-    I = np.concatenate([F[:, 1], F[:, 2], F[:, 0]])
-    J = np.concatenate([F[:, 2], F[:, 0], F[:, 1]])
-    W = np.concatenate([C[:, 0], C[:, 1], C[:, 2]])
-    # one COO pass: both off-diagonal entries of each edge, and its share of both diagonals
-    rows = np.concatenate([I, J, I, J])
-    cols = np.concatenate([J, I, I, J])
-    vals = np.concatenate([-W, -W, W, W])
+    rows, cols, vals = cotangent_triplets(V, F)
     return sp.csr_matrix((vals, (rows, cols)), shape=(n, n))

@@ -45,6 +45,35 @@ class FixedSolver:
         # every unknown may be fixed (a disk with no interior vertex): nothing to factor
         self.factor = (SPDSolver if spd else LUSolver)(self.Q_uu) if len(self.unknown) else None
 
+    @classmethod
+    def from_triplets(cls, n, rows, cols, vals, known):
+        """SPD `FixedSolver` built straight from COO triplets of a symmetric Q.
+
+        Assembles only the upper triangle of the free block and the free-known
+        block, skipping the full matrix and its slicing (the fast path for a
+        freshly assembled Laplacian).
+        """
+        self = cls.__new__(cls)
+        self.n = n
+        self.known = np.asarray(known, dtype=np.int64)
+        free = np.ones(n, dtype=bool)
+        free[self.known] = False
+        self.unknown = np.flatnonzero(free)
+        local = np.full(n, -1, dtype=np.int64)
+        local[self.unknown] = np.arange(len(self.unknown))
+        local_known = np.full(n, -1, dtype=np.int64)
+        local_known[self.known] = np.arange(len(self.known))
+        fr, fc = free[rows], free[cols]
+        uu = fr & fc & (rows <= cols)
+        uk = fr & ~fc
+        nu = len(self.unknown)
+        self.Q_uk = sp.csr_matrix((vals[uk], (local[rows[uk]], local_known[cols[uk]])), shape=(nu, len(self.known)))
+        self.factor = None
+        if nu:
+            U = sp.csc_matrix((vals[uu], (local[rows[uu]], local[cols[uu]])), shape=(nu, nu))
+            self.factor = SPDSolver.from_upper(U)
+        return self
+
     def solve(self, values, c=None):
         """Minimizer with ``x[known] = values``; values (k,) or (k, d), c like x or None."""
         values = np.asarray(values, dtype=np.float64)
