@@ -6,6 +6,15 @@ from ..solvers import FixedSolver
 from .boundary import map_boundary
 
 
+def resolve_boundary(V, F, boundary="circle", boundary_uv=None, loop=None):
+    """The boundary loop and its target positions: as given, or the longest loop on `boundary`."""
+    if boundary_uv is None or loop is None:
+        loop_found, pos = map_boundary(V, F, boundary)
+        loop = loop_found if loop is None else loop
+        boundary_uv = pos if boundary_uv is None else boundary_uv
+    return np.asarray(loop, dtype=np.int64), np.asarray(boundary_uv, dtype=np.float64)
+
+
 def fixed_boundary_map(L, V, F, boundary="circle", boundary_uv=None, loop=None, spd=True):
     """Solve ``L u = 0`` in the interior with the boundary loop placed on a convex curve.
 
@@ -27,11 +36,8 @@ def fixed_boundary_map(L, V, F, boundary="circle", boundary_uv=None, loop=None, 
     -------
     UV : (n, 2) float64
     """
-    if boundary_uv is None or loop is None:
-        loop_found, pos = map_boundary(V, F, boundary)
-        loop = loop_found if loop is None else loop
-        boundary_uv = pos if boundary_uv is None else boundary_uv
-    return FixedSolver(L, loop, spd=spd).solve(np.asarray(boundary_uv, dtype=np.float64))
+    loop, boundary_uv = resolve_boundary(V, F, boundary, boundary_uv, loop)
+    return FixedSolver(L, loop, spd=spd).solve(boundary_uv)
 
 
 def farthest_boundary_pair(V, loop):

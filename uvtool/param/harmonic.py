@@ -1,10 +1,8 @@
 """Discrete harmonic map: cotangent weights with a fixed boundary."""
 
-import numpy as np
-
 from ..operators.cotangent import cotangent_triplets
 from ..solvers import FixedSolver
-from .boundary import map_boundary
+from .common import resolve_boundary
 
 
 def harmonic(V, F, boundary="circle", boundary_uv=None, loop=None):
@@ -26,10 +24,6 @@ def harmonic(V, F, boundary="circle", boundary_uv=None, loop=None):
     -------
     UV : (n, 2) float64
     """
-    if boundary_uv is None or loop is None:
-        loop_found, pos = map_boundary(V, F, boundary)
-        loop = loop_found if loop is None else loop
-        boundary_uv = pos if boundary_uv is None else boundary_uv
+    loop, boundary_uv = resolve_boundary(V, F, boundary, boundary_uv, loop)
     # assemble the interior block of S directly (no full matrix to slice)
-    solver = FixedSolver.from_triplets(len(V), *cotangent_triplets(V, F), loop)
-    return solver.solve(np.asarray(boundary_uv, dtype=np.float64))
+    return FixedSolver.from_triplets(len(V), *cotangent_triplets(V, F), loop).solve(boundary_uv)
