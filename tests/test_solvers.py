@@ -78,3 +78,15 @@ def test_fixed_solver_nonsymmetric_lu():
     loop = np.flatnonzero(np.isclose(np.linalg.norm(V[:, :2], axis=1), 1))
     x = FixedSolver(L, loop, spd=False).solve(V[loop, :2])
     assert np.abs(x - V[:, :2]).max() < 1e-10
+
+
+def test_fixed_solver_from_triplets_matches_sliced():
+    from uvtool.operators.cotangent import cotangent_triplets
+
+    V, F = synthetic.bumpy_disk(rings=8)
+    n = len(V)
+    known = np.array([0, 3, 9, n - 2])
+    vals = np.random.default_rng(2).standard_normal((4, 2))
+    a = FixedSolver(cotangent_stiffness(V, F), known).solve(vals)
+    b = FixedSolver.from_triplets(n, *cotangent_triplets(V, F), known).solve(vals)
+    assert np.abs(a - b).max() < 1e-10
