@@ -71,6 +71,7 @@ class FixedSolver:
         self.factor = None
         if nu:
             U = sp.csc_matrix((vals[uu], (local[rows[uu]], local[cols[uu]])), shape=(nu, nu))
+            U.eliminate_zeros()  # exactly cancelled entries would only add fill
             self.factor = SPDSolver.from_upper(U)
         return self
 
