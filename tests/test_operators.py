@@ -1,7 +1,6 @@
 """Discrete operators: hand-computed cases, invariants, and second computations."""
 
 import numpy as np
-import scipy.sparse as sp
 
 from uvtool import synthetic
 from uvtool.operators import (cotangent_stiffness, divergence, face_areas, face_normals, gradient,

@@ -8,7 +8,7 @@ map, which Sander et al. 2001 measure, has singular values ``1/s2 >= 1/s1``.
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..geometry import jacobians, local_gradients, singular_values_2x2
+from ..geometry import local_gradients, singular_values_2x2
 from ..operators.geometry import doublearea, signed_doublearea_2d
 from ..topology import boundary_edges
 

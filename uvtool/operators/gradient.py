@@ -3,7 +3,6 @@
 import numpy as np
 import scipy.sparse as sp
 
-from .geometry import doublearea
 from .mass import face_mass_matrix
 
 

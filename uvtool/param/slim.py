@@ -7,7 +7,7 @@ preserving line search of Smith and Schaefer 2015.
 import numpy as np
 import scipy.sparse as sp
 
-from ..geometry import assemble_rhs, jacobians, local_gradients, svd_2x2
+from ..geometry import jacobians, local_gradients, svd_2x2
 from ..operators.geometry import signed_doublearea_2d
 from ..solvers import SPDSolver, TripletPattern
 from .tutte import tutte
