@@ -116,3 +116,27 @@ def test_other_formats_keep_vertex_order(tmp_path, ext):
     m = read_mesh(p)
     tol = 1e-6  # GLB stores float32, trimesh writes OBJ/OFF with 8-10 digits
     assert m.F.shape == F2.shape and np.allclose(m.V, V2, atol=tol) and np.array_equal(m.F, F2)
+
+
+def test_multi_material_obj_keeps_vertex_list_and_uvs(tmp_path):
+    """trimesh splits OBJs per usemtl and duplicates shared vertices; our reader must not."""
+    V, F = synthetic.planar_disk(rings=3)
+    UV = V[:, :2] * 0.4 + 0.5
+    lines = ["mtllib m.mtl"] + [f"v {x!r} {y!r} {z!r}" for x, y, z in V] + [f"vt {u!r} {v!r}" for u, v in UV]
+    half = len(F) // 2
+    for name, block in (("a", F[:half]), ("b", F[half:])):
+        lines.append(f"usemtl {name}")
+        lines += ["f " + " ".join(f"{i + 1}/{i + 1}" for i in f) for f in block]
+    (tmp_path / "m.mtl").write_text("newmtl a\nKd 1 0 0\nnewmtl b\nKd 0 1 0\n")
+    p = tmp_path / "two.obj"
+    p.write_text("\n".join(lines) + "\n")
+    m = read_mesh(p, with_uv=True)
+    assert np.array_equal(m.V, V) and np.array_equal(m.F, F)
+    assert np.array_equal(m.UV, UV) and np.array_equal(m.FUV, F)
+
+
+def test_obj_line_continuation_and_polygons(tmp_path):
+    p = tmp_path / "q.obj"
+    p.write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 \\\n3 4\n")
+    m = read_mesh(p)
+    assert np.array_equal(m.F, [[0, 1, 2], [0, 2, 3]])

@@ -1,13 +1,13 @@
 """Reading meshes through trimesh, keeping vertex order and count as in the file."""
 
 import os
-import re
 import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import InputError
+from .obj import read_obj
 
 #: extensions we read, mapped to trimesh's file type names
 MESH_FORMATS = {".obj": "obj", ".ply": "ply", ".off": "off", ".stl": "stl", ".glb": "glb", ".gltf": "gltf"}
@@ -61,19 +61,6 @@ def _check_file(path):
     return file_type
 
 
-# a face line with an index token of 0 (OBJ indices start at 1; negatives count back)
-_OBJ_ZERO_INDEX = re.compile(rb"(?m)^f(?:[ \t]+\S+)*?[ \t]+-?0+(?:/\S*)?(?=[ \t]*\r?$|[ \t])")
-
-
-def _check_obj_indices(path):
-    with open(path, "rb") as fh:
-        data = fh.read()
-    m = _OBJ_ZERO_INDEX.search(data)
-    if m:
-        line = data.count(b"\n", 0, m.start()) + 1
-        raise InputError(f"face index 0 on line {line} (OBJ indices start at 1)", path)
-
-
 def _load(path, file_type, **kwargs):
     import trimesh
 
@@ -91,21 +78,12 @@ def _load(path, file_type, **kwargs):
     return loaded
 
 
-def _corner_uvs_obj(path, F, V):
-    """Per-corner UVs of an OBJ, from trimesh's seam-splitting load (face order is kept)."""
-    split = _load(path, "obj")
-    uv = getattr(split.visual, "uv", None)
-    if uv is None or len(split.faces) != len(F):
-        return None, None
-    Fs = np.asarray(split.faces, dtype=np.int64)
-    Vs = np.asarray(split.vertices, dtype=np.float64)
-    if not np.allclose(Vs[Fs], V[F], rtol=0, atol=1e-12 * (1 + np.abs(V).max())):
-        return None, None
-    return np.asarray(uv, dtype=np.float64), Fs
-
-
 def read_mesh(path, with_uv=False):
     """Read a triangle mesh, keeping its vertex order and count as in the file.
+
+    OBJ is parsed by `uvtool.io.obj` (trimesh splits OBJs per material, which
+    reorders and duplicates vertices); the other formats go through trimesh with
+    ``process=False``.
 
     Parameters
     ----------
@@ -126,13 +104,13 @@ def read_mesh(path, with_uv=False):
     """
     path = os.fspath(path)
     file_type = _check_file(path)
-    kwargs = {}
     if file_type == "obj":
-        _check_obj_indices(path)
-        kwargs = {"maintain_order": True}
-    mesh = _load(path, file_type, **kwargs)
-    V = np.asarray(mesh.vertices, dtype=np.float64)
-    F = np.asarray(mesh.faces)
+        V, F, UV, FUV = read_obj(path)
+        mesh = None
+    else:
+        mesh = _load(path, file_type)
+        V = np.asarray(mesh.vertices, dtype=np.float64)
+        F = np.asarray(mesh.faces)
     if F.ndim != 2 or F.shape[1] != 3:
         raise InputError("faces are not triangles", path)
     F = F.astype(np.int64)
@@ -148,7 +126,7 @@ def read_mesh(path, with_uv=False):
         _weld_stl(data)
     if with_uv:
         if file_type == "obj":
-            data.UV, data.FUV = _corner_uvs_obj(path, F, V)
+            data.UV, data.FUV = UV, FUV
         else:
             uv = getattr(mesh.visual, "uv", None)
             if uv is not None and len(uv) == len(V):
