@@ -122,7 +122,7 @@ def test_multi_material_obj_keeps_vertex_list_and_uvs(tmp_path):
     """trimesh splits OBJs per usemtl and duplicates shared vertices; our reader must not."""
     V, F = synthetic.planar_disk(rings=3)
     UV = V[:, :2] * 0.4 + 0.5
-    lines = ["mtllib m.mtl"] + [f"v {x!r} {y!r} {z!r}" for x, y, z in V] + [f"vt {u!r} {v!r}" for u, v in UV]
+    lines = ["mtllib m.mtl"] + [f"v {x!r} {y!r} {z!r}" for x, y, z in V.tolist()] + [f"vt {u!r} {v!r}" for u, v in UV.tolist()]
     half = len(F) // 2
     for name, block in (("a", F[:half]), ("b", F[half:])):
         lines.append(f"usemtl {name}")
