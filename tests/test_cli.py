@@ -526,7 +526,7 @@ def test_dirty_repairable_with_lscm(capfd, caplog, outdir, name):
     rep = json.loads(rep_path.read_text())
     kinds = {r["repair"] for r in rep["repairs"]}
     assert "ignored_unreferenced_vertices" in kinds
-    assert kinds & {"dropped_faces_repeated_vertex", "dropped_faces_zero_area"}
+    assert kinds & {"set_aside_faces_repeated_vertex", "set_aside_faces_zero_area"}
     assert rep["mesh"]["used_faces"] == 1 and rep["mesh"]["faces"] == 2
     # and logged (in-process the log records go to pytest's handler, not to stderr)
     assert any("repaired" in r.getMessage() for r in caplog.records if r.name == "uvtool")

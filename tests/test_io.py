@@ -85,7 +85,7 @@ def test_clean_mesh_keeps_vertex_order():
     F2 = np.vstack([F, F[:2], [[0, 0, 1]], [[0, 1, 1]]])  # duplicates, repeated index
     c = clean_mesh(V, F2)
     kinds = {r["repair"]: r["count"] for r in c.repairs}
-    assert kinds == {"dropped_faces_repeated_vertex": 2, "dropped_faces_duplicate": 2,
+    assert kinds == {"set_aside_faces_repeated_vertex": 2, "dropped_faces_duplicate": 2,
                      "ignored_unreferenced_vertices": 1}
     assert np.array_equal(c.vertex_ids, np.arange(len(V) - 1))
     assert np.array_equal(c.F, F)

@@ -77,15 +77,16 @@ def unwrap_arrays(V, F, method="slim", boundary="circle", iterations=None, path=
 
 
 def _output_uvs(n_file, F_file, clean, UV):
-    """UVs and per-corner indices for the file's own vertex list.
+    """One UV per vertex of the file's own vertex list, for the written faces.
 
-    Every referenced vertex gets one vt (in vertex order); a vertex only used by a
-    face set aside (degenerate) takes the UV of a corner of that face that has
-    one, or (0, 0), so that every written face has valid UVs.
+    A vertex used only by faces set aside (degenerate) takes the UV of a corner of
+    such a face that has one; one no written face uses gets (0, 0). So every
+    written face has valid UVs, and with no seams the UV index of a corner is its
+    vertex index (PLY can then store plain per-vertex s, t).
     """
     full = np.full((n_file, 2), np.nan)
     full[clean.vertex_ids] = UV
-    for _ in range(2):  # propagate across set-aside faces
+    for _ in range(3):  # propagate across set-aside faces
         corner = full[F_file]
         missing = np.isnan(corner[:, :, 0])
         if not missing.any():
@@ -94,12 +95,8 @@ def _output_uvs(n_file, F_file, clean, UV):
         src = np.where(have.any(axis=1), have.argmax(axis=1), -1)
         rows = np.nonzero(missing & (src[:, None] >= 0))
         full[F_file[rows]] = corner[rows[0], src[rows[0]]]
-    used = np.zeros(n_file, dtype=bool)
-    used[F_file.ravel()] = True
-    full[used & np.isnan(full[:, 0])] = 0.0
-    vt_ids = -np.ones(n_file, dtype=np.int64)
-    vt_ids[used] = np.arange(int(used.sum()))
-    return full[used], vt_ids[F_file]
+    full[np.isnan(full[:, 0])] = 0.0
+    return full
 
 
 def unwrap_file(inp, out, method="slim", boundary="circle", iterations=None, report=None):
@@ -125,7 +122,8 @@ def unwrap_file(inp, out, method="slim", boundary="circle", iterations=None, rep
     clock.lap("metrics")
     F_out = mesh.F.copy()
     F_out[clean.face_ids] = clean.vertex_ids[info["F"]]  # consistent orientation
-    UV_out, FUV_out = _output_uvs(len(mesh.V), F_out, clean, UV)
+    F_out = np.delete(F_out, clean.duplicate_face_ids, axis=0)
+    UV_out = _output_uvs(len(mesh.V), F_out, clean, UV)
     repairs = list(mesh.notes) + list(clean.repairs)
     flipped = info["topology"].pop("reoriented_faces")
     if len(flipped):
@@ -133,7 +131,7 @@ def unwrap_file(inp, out, method="slim", boundary="circle", iterations=None, rep
         repairs.append({"repair": "reoriented_faces", "count": int(len(ids)), "first_ids": ids[:10].tolist(),
                         "detail": "faces whose winding disagreed with their neighbours"})
     header = f"uvtool {__version__} unwrap --method {method}\nsource: {inp}"
-    write_mesh(out, mesh.V, F_out, UV_out, FUV_out, header=header)
+    write_mesh(out, mesh.V, F_out, UV_out, header=header)
     clock.lap("write")
     rep = {
         "uvtool_version": __version__,

@@ -108,7 +108,9 @@ def read_mesh(path, with_uv=False):
         V, F, UV, FUV = read_obj(path)
         mesh = None
     else:
-        mesh = _load(path, file_type)
+        # fix_texture=False: trimesh's PLY reader would otherwise drop unreferenced
+        # vertices and split vertices by UV
+        mesh = _load(path, file_type, **({"fix_texture": False} if file_type == "ply" else {}))
         V = np.asarray(mesh.vertices, dtype=np.float64)
         F = np.asarray(mesh.faces)
     if F.ndim != 2 or F.shape[1] != 3:
