@@ -64,3 +64,12 @@ def test_jacobian_of_known_linear_map():
     s1, s2 = singular_values_2x2(J)
     ref = np.linalg.svd(A, compute_uv=False)
     assert np.allclose(s1, ref[0]) and np.allclose(s2, ref[1])
+
+
+def test_duplicated_vt_with_equal_coordinates_is_not_a_crossing():
+    V, F = synthetic.planar_disk(rings=4)
+    UV = np.vstack([V[:, :2], V[:, :2]])
+    FUV = F.copy()
+    FUV[::2] += len(V)  # every other face uses a copy of the same vt: a "seam" of coincident edges
+    assert boundary_self_intersections(UV, FUV) == 0
+    assert distortion_metrics(V, F, UV, FUV)["flipped"] == 0

@@ -63,10 +63,14 @@ def boundary_self_intersections(UV, FUV):
     """Number of pairs of UV boundary edges that cross (edges sharing a vertex excluded).
 
     The boundary is that of the UV mesh (faces `FUV`), so seams count as
-    boundary. Candidate pairs come from a k-d tree on edge midpoints: two
-    segments that meet have midpoints no farther apart than the longest edge.
+    boundary. UV indices with identical coordinates are merged first (files often
+    duplicate vt, e.g. where only normals differ), so coincident copies of an edge
+    are not counted as crossing. Candidate pairs come from a k-d tree on edge
+    midpoints: two segments that meet have midpoints no farther apart than the
+    longest edge.
     """
-    E = boundary_edges(FUV)
+    UV, weld = np.unique(UV, axis=0, return_inverse=True)
+    E = boundary_edges(weld.ravel()[FUV])
     if len(E) < 3:
         return 0
     P, Q = UV[E[:, 0]], UV[E[:, 1]]
