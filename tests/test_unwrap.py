@@ -25,3 +25,16 @@ def test_repairs_keep_vertex_list_and_output_agrees_with_report(tmp_path):
             assert st["flipped"] == rep["metrics"]["flipped"] == 0
             assert st["degenerate_3d"] == 1  # the repeated-index face, kept with valid UVs
             assert np.isclose(st["stretch_l2"], rep["metrics"]["stretch_l2"])
+
+
+def test_extreme_coordinate_ranges_give_the_same_map(tmp_path, recwarn):
+    V, F = synthetic.bumpy_disk(rings=6)
+    results = []
+    for s in (1.0, 1e300, 1e-300):
+        src = tmp_path / f"s{s:g}.obj"
+        write_obj(src, V * s + 3 * s, F)
+        rep = unwrap_file(src, tmp_path / f"o{s:g}.obj", method="lscm")
+        results.append(rep["metrics"]["stretch_l2"])
+        assert rep["metrics"]["flipped"] == 0
+    assert np.allclose(results, results[0], rtol=1e-9)
+    assert not [w for w in recwarn if issubclass(w.category, RuntimeWarning)]

@@ -10,7 +10,7 @@ import numpy as np
 
 from . import __version__
 from .errors import InputError, ProcessingError
-from .io import check_output_path, clean_mesh, read_mesh, write_json, write_mesh
+from .io import check_output_path, clean_mesh, normalize_positions, read_mesh, write_json, write_mesh
 from .metrics import distortion_metrics
 from .param import get_method
 from .param.fit import fit_unit_square, orient_positive
@@ -112,13 +112,16 @@ def unwrap_file(inp, out, method="slim", boundary="circle", iterations=None, rep
     clock = _Clock()
     mesh = read_mesh(inp)
     clock.lap("read")
-    clean = clean_mesh(mesh.V, mesh.F)
+    # compute on a centred, unit-size copy: robust for any coordinate range
+    Vn, _, extent = normalize_positions(mesh.V, inp)
+    clean = clean_mesh(Vn, mesh.F)
     if len(clean.F) == 0:
         raise InputError("no usable faces (all are degenerate or duplicates)", inp)
     clock.lap("repair")
     UV, info = unwrap_arrays(clean.V, clean.F, method, boundary, iterations, path=inp)
     clock.lap("parameterize")
-    metrics = distortion_metrics(clean.V, info["F"], UV)
+    # measured against the file's own coordinates (raw symmetric Dirichlet is scale-dependent)
+    metrics = distortion_metrics(mesh.V[clean.vertex_ids], info["F"], UV)
     clock.lap("metrics")
     F_out = mesh.F.copy()
     F_out[clean.face_ids] = clean.vertex_ids[info["F"]]  # consistent orientation
@@ -144,7 +147,7 @@ def unwrap_file(inp, out, method="slim", boundary="circle", iterations=None, rep
                  "used_vertices": int(len(clean.V)), "used_faces": int(len(clean.F))},
         "repairs": repairs,
         "topology": info["topology"],
-        "uv": {"scale": float(info["scale"]), "offset": [float(x) for x in info["offset"]],
+        "uv": {"scale": float(info["scale"]) / extent, "offset": [float(x) for x in info["offset"]],
                "mirrored": bool(info["mirrored"])},
         "metrics": metrics,
         "method_info": _jsonable(info["method_info"]),

@@ -36,6 +36,33 @@ class CleanMesh:
     repairs: list = field(default_factory=list)
 
 
+def normalize_positions(V, path=None):
+    """Centre the mesh and scale it to unit bounding-box extent, for robust arithmetic.
+
+    Areas and cotangents of meshes with coordinates near 1e+-100 overflow or
+    underflow double precision; every result uvtool computes is invariant to this
+    similarity (the output keeps the file's own coordinates).
+
+    Returns
+    -------
+    Vn : (n, 3) float64
+    center : (3,) float64
+    extent : float
+        Largest side of the bounding box; ``V = Vn * extent + center``.
+    """
+    from ..errors import InputError
+
+    lo, hi = V.min(axis=0), V.max(axis=0)
+    with np.errstate(over="ignore", invalid="ignore"):
+        extent = float(np.max(hi - lo))
+        center = 0.5 * lo + 0.5 * hi
+    if not np.isfinite(extent):
+        raise InputError("coordinate range overflows double precision", path)
+    if extent <= 0:
+        raise InputError("all vertices coincide", path)
+    return (V - center) / extent, center, extent
+
+
 def _entry(kind, ids, what):
     ids = np.asarray(ids)
     return {"repair": kind, "count": int(len(ids)), "first_ids": ids[:10].tolist(), "detail": what}

@@ -85,6 +85,23 @@ def boundary_self_intersections(UV, FUV):
     return int(np.sum(_segments_intersect(P[i], Q[i], P[j], Q[j])))
 
 
+def _sq(x):
+    with np.errstate(over="ignore"):
+        return float(np.float64(x) ** 2)
+
+
+def _unit(X):
+    """Centred copy of X scaled to unit bounding-box extent, and that extent (1 if degenerate)."""
+    if len(X) == 0:
+        return X, 1.0
+    lo, hi = X.min(axis=0), X.max(axis=0)
+    with np.errstate(over="ignore", invalid="ignore"):
+        e = float(np.max(hi - lo))
+    if not (np.isfinite(e) and e > 0):
+        return X, 1.0
+    return (X - (0.5 * lo + 0.5 * hi)) / e, e
+
+
 def _num(x):
     """JSON-safe float: None for infinity/NaN (documented as 'unbounded')."""
     x = float(x)
@@ -115,6 +132,10 @@ def distortion_metrics(V, F, UV, FUV=None, degenerate_tol=1e-12):
     uv_area_ratio : total UV area over total 3D area.
     """
     FUV = F if FUV is None else np.asarray(FUV, dtype=np.int64)
+    # measure on unit-size copies (robust to any coordinate range); only the raw
+    # symmetric Dirichlet energy depends on the scales, and is rescaled below
+    V, eV = _unit(np.asarray(V, dtype=np.float64))
+    UV, eUV = _unit(np.asarray(UV, dtype=np.float64))
     s1, s2, area = face_singular_values(V, F, UV, FUV)
     a3 = doublearea(V, F) / 2
     auv = signed_doublearea_2d(UV, FUV) / 2
@@ -132,7 +153,7 @@ def distortion_metrics(V, F, UV, FUV=None, degenerate_tol=1e-12):
         "degenerate_3d": int(deg3.sum()),
         "degenerate_uv": int(deguv.sum()),
         "boundary_self_intersections": boundary_self_intersections(UV, FUV),
-        "uv_area_ratio": _num(totuv / tot3) if tot3 > 0 else None,
+        "uv_area_ratio": _num(totuv / tot3 * _sq(eUV / eV)) if tot3 > 0 else None,
     }
     if tot3 <= 0 or totuv <= 0:
         out.update(stretch_l2=None, stretch_linf=None, conformal_mean=None, conformal_max=None,
@@ -150,7 +171,9 @@ def distortion_metrics(V, F, UV, FUV=None, degenerate_tol=1e-12):
     ad = np.maximum(r, 1 / r)
     b1, b2 = a1 / norm, a2 / norm  # the map rescaled to equal total area
     sd = np.sum(w * (b1 ** 2 + b2 ** 2 + b1 ** -2 + b2 ** -2))
-    sd_raw = np.sum(w * (a1 ** 2 + a2 ** 2 + a1 ** -2 + a2 ** -2))
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        r1, r2 = a1 * (eUV / eV), a2 * (eUV / eV)  # singular values of the map as given
+        sd_raw = np.sum(w * (r1 ** 2 + r2 ** 2 + r1 ** -2 + r2 ** -2))
     unbounded = bool(deguv.any())
     out.update(
         stretch_l2=None if unbounded else _num(l2),
