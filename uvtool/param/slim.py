@@ -134,27 +134,31 @@ def _proxy_matvec(blocks, x, n):
 class _BlockPCG:
     """Approximate solves of the proxy system by conjugate gradients.
 
-    Preconditioned by the proxy's u-u and v-v blocks, each factored exactly
-    (two n x n factorizations instead of one coupled 2n x 2n one, which fills in
-    several times more). Started from zero, every CG iterate is a descent
-    direction of the energy (the quadratic model decreases monotonically).
+    Preconditioned by the mean of the proxy's u-u and v-v blocks, factored
+    exactly once per iteration and applied to u and v alike: one n x n
+    factorization instead of a coupled 2n x 2n one (which fills in several times
+    more) or two n x n ones (measured: 0.23-0.50 of libigl's time to its 10-iteration
+    energy, against 0.38-0.60 with separate u-u and v-v factors). Started from zero,
+    every CG iterate is a descent direction of the energy (the quadratic model
+    decreases monotonically).
     """
 
     def __init__(self, n, inner):
         self.n, self.inner = n, inner
-        self.fu = self.fv = None
+        self.f = None
 
     def factor(self, blocks):
         Huu, Hvv, _ = blocks
-        if self.fu is None:
-            self.fu, self.fv = SPDSolver.from_upper(Huu), SPDSolver.from_upper(Hvv)
+        M = (Huu + Hvv) * 0.5
+        if self.f is None:
+            self.f = SPDSolver.from_upper(M)
         else:
             # SPD by construction (positive weights plus a proximal term): skip the check
-            self.fu.refactor(Huu, check=False)
-            self.fv.refactor(Hvv, check=False)
+            self.f.refactor(M, check=False)
 
     def _precondition(self, r):
-        return np.concatenate([self.fu.solve(r[: self.n]), self.fv.solve(r[self.n:])])
+        X = self.f.solve(np.stack([r[: self.n], r[self.n:]], axis=1))
+        return np.concatenate([X[:, 0], X[:, 1]])
 
     def solve(self, blocks, r):
         d = np.zeros_like(r)
@@ -213,9 +217,9 @@ def slim(V, F, iterations=30, tol=1e-5, init=None, info=None, solve="block", inn
         Filled with ``energy`` per iteration (the first is the start) and ``iterations``.
     solve : {"block", "exact"}
         ``exact`` factors the coupled 2n x 2n proxy (plain SLIM). ``block`` (default)
-        runs `inner` conjugate-gradient steps preconditioned by the proxy's exactly
-        factored u-u and v-v blocks: about the same progress per iteration at a
-        fraction of the cost (measured in benchmarks/unwrap_disk.py).
+        runs `inner` conjugate-gradient steps preconditioned by the exactly
+        factored mean of the proxy's u-u and v-v blocks: about the same progress
+        per iteration at a fraction of the cost (benchmarks/unwrap_disk.py).
     inner : int
         CG steps per iteration for ``solve="block"``.
 
@@ -236,7 +240,7 @@ def slim(V, F, iterations=30, tol=1e-5, init=None, info=None, solve="block", inn
         raise ValueError("SLIM needs a flip-free starting map")
     energies = [energy]
     proxy = _Proxy(G, A, F, n)
-    linear = _BlockPCG(n, inner) if solve == "block" else _Exact()
+    linear = _Exact() if solve == "exact" else _BlockPCG(n, inner)
     for _ in range(iterations):
         *blocks, b = proxy.assemble(U, s, Vt)
         linear.factor(blocks)
