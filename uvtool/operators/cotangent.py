@@ -26,8 +26,8 @@ def cotangent_weights(V, F):
 def cotangent_triplets(V, F):
     """COO triplets (rows, cols, vals) of the cotangent stiffness S, duplicates not summed.
 
-    Both off-diagonal entries of each face edge and their share of the diagonal;
-    summing them gives `cotangent_stiffness`. For callers that assemble a block of
+    Both off-diagonal entries of each face edge, then the n diagonal entries;
+    summing duplicates gives `cotangent_stiffness`. For callers that assemble a block of
     S directly (e.g. only the free unknowns of a constrained solve).
     """
     C = 0.5 * cotangent_weights(V, F)
@@ -35,7 +35,10 @@ def cotangent_triplets(V, F):
     I = np.concatenate([F[:, 1], F[:, 2], F[:, 0]])
     J = np.concatenate([F[:, 2], F[:, 0], F[:, 1]])
     W = np.concatenate([C[:, 0], C[:, 1], C[:, 2]])
-    return np.concatenate([I, J, I, J]), np.concatenate([J, I, I, J]), np.concatenate([-W, -W, W, W])
+    n = int(F.max()) + 1 if len(F) else 0
+    diag = np.bincount(I, weights=W, minlength=n) + np.bincount(J, weights=W, minlength=n)
+    d = np.arange(n)
+    return np.concatenate([I, J, d]), np.concatenate([J, I, d]), np.concatenate([-W, -W, diag])
 
 
 def cotangent_stiffness(V, F, n=None):
