@@ -461,8 +461,8 @@ def test_stats_errors(capfd, tmp_path):
 #: dirty meshes that are a single disk once repaired (degenerate faces set aside), so unwrap succeeds
 DIRTY_REPAIRABLE = {"xatlas-degenerate_edge.obj", "xatlas-zero_length_edge.obj"}
 
-#: the others are refused; fragment of the diagnosis each must give
-DIRTY_REFUSED = {
+#: the others are not single disks: they get an atlas, with the diagnosis in the report's notes
+DIRTY_ATLAS = {
     "chair-nonmanifold.obj": "not edge-manifold",
     "degenerated.obj": "not edge-manifold",
     "featuretype-cad.stl": "boundary loops",
@@ -474,9 +474,12 @@ DIRTY_REFUSED = {
     "wallhole-zeroarea.obj": "connected components",
     "xatlas-double_sided.obj": "connected components",
     "xatlas-duplicate_edge.obj": "connected components",
-    "xatlas-zero_area_face.obj": "no usable faces",
 }
 
+#: too broken to unwrap; fragment of the error each must give
+DIRTY_REFUSED = {
+    "xatlas-zero_area_face.obj": "no usable faces",
+}
 
 
 def _dirty_params():
@@ -489,30 +492,38 @@ def _dirty_params():
 
 @pytest.mark.parametrize("path", _dirty_params())
 def test_dirty_meshes(capfd, outdir, path):
-    """Every dirty mesh, default method: either refused cleanly (exit 2, one line, nothing written) or
-    repaired and unwrapped (exit 0, repairs listed, vertices kept, no flips).
+    """Every dirty mesh, default options: either refused cleanly (exit 2, one line, nothing written) or
+    repaired and unwrapped (exit 0, vertices kept, guarantees met); non-disks go to atlas mode and say why.
 
-    Meshes not in the tables above (added to ../shared later) are expected to be refused.
+    Meshes not in the tables above (added to ../shared later) are expected to unwrap.
     """
     out, rep_path = outdir / "uv.obj", outdir / "r.json"
     code, stdout, err = run(capfd, "unwrap", path, "-o", out, "--report", rep_path)
     assert "Traceback" not in err
-    if path.name in DIRTY_REPAIRABLE:
-        assert code == 0, err
-        rep = json.loads(rep_path.read_text())
-        assert rep["repairs"], "repairs must be listed in the report"
-        assert all(r["count"] > 0 and r["detail"] for r in rep["repairs"])
-        assert rep["metrics"]["flipped"] == 0
-        assert np.array_equal(input_vertices(out), input_vertices(path))  # same values, same order, same count
-        uv = obj_vt(out)
-        assert uv.min() >= 0 and uv.max() <= 1
-        assert_nothing_written(outdir, before=[out.name, rep_path.name])
-    else:
+    if path.name in DIRTY_REFUSED:
         assert code == 2, err
-        fragment = DIRTY_REFUSED.get(path.name, "")
-        assert_uvtool_error(err, path.name, fragment)
+        assert_uvtool_error(err, path.name, DIRTY_REFUSED[path.name])
         assert stdout == ""
         assert_nothing_written(outdir)
+        return
+    assert code == 0, err
+    rep = json.loads(rep_path.read_text())
+    if path.name in DIRTY_REPAIRABLE:
+        assert rep["repairs"], "repairs must be listed in the report"
+        assert rep["mode"] == "disk"
+    if path.name in DIRTY_ATLAS:
+        assert rep["mode"] == "atlas"
+        assert any(DIRTY_ATLAS[path.name] in n for n in rep["notes"]), rep["notes"]
+    assert all(r["count"] > 0 and r["detail"] for r in rep["repairs"])
+    g = rep["guarantees"]
+    assert g["flipped"] == 0 and g["mirrored_charts"] == 0 and g["overlapping_pixels"] == 0 and g["uv_in_unit_square"]
+    from uvtool.io import read_mesh
+
+    ref = input_vertices(path) if path.suffix == ".obj" else read_mesh(path).V  # STL: welded, as read
+    assert np.array_equal(input_vertices(out), ref)  # same values, same order, same count
+    uv = obj_vt(out)
+    assert uv.min() >= 0 and uv.max() <= 1
+    assert_nothing_written(outdir, before=[out.name, rep_path.name])
 
 
 @pytest.mark.parametrize("name", sorted(DIRTY_REPAIRABLE))
@@ -556,18 +567,20 @@ def test_disk_without_interior_vertices(capfd, tmp_path, outdir, method, mesh):
 
 
 @pytest.mark.parametrize("rel", ["disk/annulus.obj", "disk/beetle-11holes.obj"])
-def test_several_boundary_loops_are_refused(capfd, outdir, rel):
+def test_several_boundary_loops_get_an_atlas(capfd, outdir, rel):
     path = shared_mesh(rel)
     code, _, err = run(capfd, "unwrap", path, "-o", outdir / "uv.obj", "--report", outdir / "r.json")
-    assert code == 2
-    assert_uvtool_error(err, path.name, "boundary loops")
-    assert_nothing_written(outdir)
+    assert code == 0, err
+    rep = json.loads((outdir / "r.json").read_text())
+    assert rep["mode"] == "atlas" and rep["charts"] >= 2
+    assert any("boundary loops" in n for n in rep["notes"])
 
 
 @pytest.mark.parametrize("rel", ["closed/spot-low.obj", "closed/double-torus.obj"])
-def test_closed_surfaces_are_refused(capfd, outdir, rel):
+def test_closed_surfaces_get_an_atlas(capfd, outdir, rel):
     path = shared_mesh(rel)
     code, _, err = run(capfd, "unwrap", path, "-o", outdir / "uv.obj", "--report", outdir / "r.json")
-    assert code == 2
-    assert_uvtool_error(err, path.name, "closed surface")
-    assert_nothing_written(outdir)
+    assert code == 0, err
+    rep = json.loads((outdir / "r.json").read_text())
+    assert rep["mode"] == "atlas" and rep["charts"] >= 2
+    assert any("closed surface" in n for n in rep["notes"])

@@ -89,3 +89,50 @@ def _ccw(P, F):
     neg = _area2(P, F) < 0
     F[neg] = F[neg][:, [0, 2, 1]]
     return F
+
+
+def _wrap_grid(nu, nv, wrap_u, wrap_v):
+    """Faces of an nu x nv vertex grid, periodic in u and/or v (vertex (i, j) is i * nv + j)."""
+    iu = np.arange(nu if wrap_u else nu - 1)
+    jv = np.arange(nv if wrap_v else nv - 1)
+    i, j = np.meshgrid(iu, jv, indexing="ij")
+    i, j = i.ravel(), j.ravel()
+    a = i * nv + j
+    b = ((i + 1) % nu) * nv + j
+    c = ((i + 1) % nu) * nv + (j + 1) % nv
+    d = i * nv + (j + 1) % nv
+    return np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)]).astype(np.int64)
+
+
+def torus(n_major=40, n_minor=20, R=1.0, r=0.35, noise=0.0, seed=0):
+    """Closed genus-1 torus, 2 * n_major * n_minor faces, outward winding; optional radial noise."""
+    u = 2 * np.pi * np.arange(n_major) / n_major
+    v = 2 * np.pi * np.arange(n_minor) / n_minor
+    U, W = np.meshgrid(u, v, indexing="ij")
+    rr = r * (1 + noise * np.random.default_rng(seed).standard_normal(U.shape))
+    V = np.stack([(R + rr * np.cos(W)) * np.cos(U), (R + rr * np.cos(W)) * np.sin(U), rr * np.sin(W)], -1)
+    return V.reshape(-1, 3), _wrap_grid(n_major, n_minor, True, True)
+
+
+def tube(nu=40, nv=10, radius=1.0, height=2.0):
+    """Open cylinder (two boundary loops): developable, so it unrolls isometrically once cut."""
+    t = 2 * np.pi * np.arange(nu) / nu
+    z = np.linspace(0, height, nv)
+    T, Z = np.meshgrid(t, z, indexing="ij")
+    V = np.stack([radius * np.cos(T), radius * np.sin(T), Z], -1).reshape(-1, 3)
+    return V, _wrap_grid(nu, nv, True, False)
+
+
+def moebius(nu=40, nv=5, width=0.4):
+    """Moebius strip: one boundary loop, non-orientable."""
+    t = 2 * np.pi * np.arange(nu) / nu
+    s = np.linspace(-width / 2, width / 2, nv)
+    T, S = np.meshgrid(t, s, indexing="ij")
+    V = np.stack([(1 + S * np.cos(T / 2)) * np.cos(T), (1 + S * np.cos(T / 2)) * np.sin(T),
+                  S * np.sin(T / 2)], -1).reshape(-1, 3)
+    F = _wrap_grid(nu, nv, False, False)
+    # the seam joins column nu-1 to column 0 with the strip turned over (j -> nv-1-j)
+    j = np.arange(nv - 1)
+    a, b = (nu - 1) * nv + j, nv - 1 - j
+    c, d = nv - 2 - j, (nu - 1) * nv + j + 1
+    return V, np.concatenate([F, np.stack([a, b, c], 1), np.stack([a, c, d], 1)]).astype(np.int64)

@@ -99,16 +99,74 @@ def _output_uvs(n_file, F_file, clean, UV):
     return full
 
 
-def unwrap_file(inp, out, method="slim", boundary="circle", iterations=None, report=None):
+#: Per-chart flattener of atlas mode, and its options (measured in benchmarks/atlas.py).
+ATLAS_METHOD = "arap"
+ATLAS_FLATTEN_OPTIONS = {"arap": {"iterations": 10, "tol": 1e-3}}
+#: Flattener of a single disk.
+DISK_METHOD = "slim"
+
+
+def _single_chart_problem(UV, F):
+    """Why a single-disk flattening fails the atlas guarantees, or None."""
+    from .metrics.distortion import boundary_self_intersections
+    from .operators.geometry import signed_doublearea_2d
+
+    a = signed_doublearea_2d(UV, F)
+    bad = int(np.sum(a <= 1e-12 * max(a.sum(), 1e-300)))
+    if bad:
+        return f"{bad} flipped or degenerate triangles"
+    crossings = boundary_self_intersections(UV, F)
+    if crossings:
+        return f"the boundary crosses itself {crossings} times"
+    return None
+
+
+def _setaside_uvs(F_out, FUV, placed, UV, n_file):
+    """UV indices for faces set aside (degenerate): every corner on one existing vt.
+
+    A set-aside face takes the vt of one of its vertices that a flattened face
+    uses (so it sits on that chart, with zero area like its 3D image); a face
+    with no such vertex gets a new vt at the first chart's first vt (or (0, 0)).
+    """
+    if placed.all():
+        return FUV, UV
+    vt_of = np.full(n_file, -1, dtype=np.int64)
+    vt_of[F_out[placed].ravel()[::-1]] = FUV[placed].ravel()[::-1]  # first use wins
+    idx = np.flatnonzero(~placed)
+    cand = vt_of[F_out[idx]]
+    has = cand >= 0
+    pick = np.where(has.any(axis=1), cand[np.arange(len(idx)), has.argmax(axis=1)], -1)
+    if np.any(pick < 0):
+        fallback = UV[:1] if len(UV) else np.zeros((1, 2))
+        UV = np.vstack([UV, fallback])
+        pick[pick < 0] = len(UV) - 1
+    FUV = FUV.copy()
+    FUV[idx] = pick[:, None]
+    return FUV, UV
+
+
+def unwrap_file(inp, out, method=None, boundary="circle", iterations=None, report=None, atlas=False,
+                max_stretch=None, max_charts=None, resolution=2048, padding=4, texels_per_unit=None,
+                chart_ids=None, progress=None, xatlas_timeout=600):
     """Run the whole unwrap job on files; returns the report dict.
 
-    The output mesh keeps the input's vertex list exactly (order, count, values);
-    UVs go to ``vt`` and ``f v/vt``. Nothing is written unless everything
-    succeeded; each file is written atomically.
+    A single disk is flattened as one chart (issue-2 methods) unless ``atlas``;
+    anything else (closed, several components, holes, non-manifold) goes
+    through the atlas pipeline: pre-processing, segmentation into checked disk
+    charts, packing into [0, 1]^2 at ``resolution`` with ``padding`` pixels.
+    ``method="xatlas"`` runs the xatlas baseline instead (in a subprocess).
+    The output mesh keeps the input's vertex list exactly (order, count,
+    values); UVs go to ``vt`` and ``f v/vt``. Nothing is written unless
+    everything succeeded; each file is written atomically.
     """
-    for target in (out, report):
+    from .atlas.pipeline import MAX_STRETCH, build_atlas
+    from .topology import check_disk
+    from .errors import TopologyError
+
+    for target in (out, report, chart_ids):
         if target is not None:
             check_output_path(target)
+    max_stretch = MAX_STRETCH if max_stretch is None else float(max_stretch)
     clock = _Clock()
     mesh = read_mesh(inp)
     clock.lap("read")
@@ -118,39 +176,143 @@ def unwrap_file(inp, out, method="slim", boundary="circle", iterations=None, rep
     if len(clean.F) == 0:
         raise InputError("no usable faces (all are degenerate or duplicates)", inp)
     clock.lap("repair")
-    UV, info = unwrap_arrays(clean.V, clean.F, method, boundary, iterations, path=inp)
-    clock.lap("parameterize")
-    # measured against the file's own coordinates (raw symmetric Dirichlet is scale-dependent)
-    metrics = distortion_metrics(mesh.V[clean.vertex_ids], info["F"], UV)
-    clock.lap("metrics")
-    F_out = mesh.F.copy()
-    F_out[clean.face_ids] = clean.vertex_ids[info["F"]]  # consistent orientation
-    F_out = np.delete(F_out, clean.duplicate_face_ids, axis=0)
-    UV_out = _output_uvs(len(mesh.V), F_out, clean, UV)
     repairs = list(mesh.notes) + list(clean.repairs)
-    flipped = info["topology"].pop("reoriented_faces")
-    if len(flipped):
-        ids = clean.face_ids[flipped]
-        repairs.append({"repair": "reoriented_faces", "count": int(len(ids)), "first_ids": ids[:10].tolist(),
-                        "detail": "faces whose winding disagreed with their neighbours"})
+    notes = []
+    mode, topo, method_info, chart_face = None, None, {}, None
+    scale = None
+    if method == "xatlas":
+        from .baselines.xatlas import run_xatlas
+
+        mode = "xatlas"
+        res = run_xatlas(mesh.V, mesh.F, resolution=resolution, padding=padding, timeout=xatlas_timeout,
+                         path=str(inp))
+        UV, FUV = res["UV"], res["FUV"]
+        F_all = mesh.F
+        method_info = {k: v for k, v in res.items() if k not in ("UV", "FUV", "vmapping")}
+        clock.lap("parameterize")
+    else:
+        if not atlas:
+            try:
+                F2, topo = check_disk(clean.F, inp)
+                mode = "disk"
+            except TopologyError as exc:
+                notes.append(f"atlas mode: {exc.message}")
+        if mode == "disk":
+            dm = method or DISK_METHOD
+            UVd, info = unwrap_arrays(clean.V, clean.F, dm, boundary, iterations, path=inp)
+            problem = _single_chart_problem(UVd, info["F"])
+            if problem is None:
+                from .atlas.pack import pack_charts
+                from .operators.geometry import doublearea, signed_doublearea_2d
+
+                flipped = info["topology"].pop("reoriented_faces")
+                Fc = info["F"]
+                method_info = info["method_info"]
+                # one chart, packed like an atlas: turned to fill the square, padded
+                UVs = UVd * np.sqrt(doublearea(clean.V, Fc).sum() / signed_doublearea_2d(UVd, Fc).sum())
+                tpu = None if texels_per_unit is None else float(texels_per_unit) * extent
+                placed, pk = pack_charts([(UVs, Fc)], resolution=resolution, padding=padding, texels_per_unit=tpu)
+                method_info = dict(method_info, pack=_jsonable(pk))
+                scale = float(pk["texels_per_unit"]) / extent / resolution
+                UV, FUV_c = placed[0], Fc
+                chart_face = np.zeros(len(Fc), dtype=np.int64)
+                reor = np.zeros(len(Fc), dtype=bool)
+                reor[flipped] = True
+                method = dm
+            else:
+                notes.append(f"single-chart {dm} flattening failed its checks ({problem}); atlas mode")
+                mode = None
+        if mode != "disk":
+            mode = "atlas"
+            method = method or ATLAS_METHOD
+            opts = dict(ATLAS_FLATTEN_OPTIONS.get(method, {}))
+            if iterations is not None:
+                opts["iterations"] = int(iterations)
+            tpu = None if texels_per_unit is None else float(texels_per_unit) * extent
+            at = build_atlas(clean.V, clean.F, method=method, max_stretch=max_stretch, max_charts=max_charts,
+                             resolution=resolution, padding=padding, texels_per_unit=tpu,
+                             flatten_options=opts, clock=clock, progress=progress)
+            Fc, UV, FUV_c, chart_face, reor = at.F, at.UV, at.FUV, at.chart, at.reoriented
+            pk = at.pack_info
+            scale = float(pk.get("texels_per_unit", 0.0)) / extent / resolution
+            pieces = at.segmentation.pieces
+            method_info = {"splits": at.segmentation.stats["splits"], "pack": _jsonable(pk)}
+            topo = {"pieces": int(pieces.labels.max() + 1) if len(pieces.labels) else 0,
+                    "nonmanifold_edges_cut": pieces.nonmanifold_edges,
+                    "vertices_split": pieces.split_vertices}
+            if pieces.nonmanifold_edges or pieces.split_vertices:
+                repairs.append({"repair": "split_nonmanifold", "count": int(pieces.split_vertices),
+                                "first_ids": [], "detail": f"cut {pieces.nonmanifold_edges} non-manifold edges and "
+                                f"split {pieces.split_vertices} pinch or non-manifold vertices (topology only; "
+                                "the v list is unchanged)"})
+        clock.lap("parameterize")
+        if reor.any():
+            ids = clean.face_ids[np.flatnonzero(reor)]
+            repairs.append({"repair": "reoriented_faces", "count": int(len(ids)), "first_ids": ids[:10].tolist(),
+                            "detail": "faces whose winding disagreed with their neighbours"})
+        # back to the file's faces: flattened ones, then set-aside (degenerate) ones on an existing vt
+        F_all = mesh.F.copy()
+        F_all[clean.face_ids] = clean.vertex_ids[Fc]
+        FUV = np.zeros((len(mesh.F), 3), dtype=np.int64)
+        FUV[clean.face_ids] = FUV_c
+        placed = np.zeros(len(mesh.F), dtype=bool)
+        placed[clean.face_ids] = True
+        chart_all = np.full(len(mesh.F), -1, dtype=np.int64)
+        chart_all[clean.face_ids] = chart_face
+        keep = np.ones(len(mesh.F), dtype=bool)
+        keep[clean.duplicate_face_ids] = False
+        F_all, FUV, placed, chart_all = F_all[keep], FUV[keep], placed[keep], chart_all[keep]
+        if mode == "disk":  # one UV per file vertex, as issue 2 writes it (PLY: plain s, t)
+            UV = _output_uvs(len(mesh.V), F_all, clean, UV)
+            FUV = F_all.copy()
+        else:
+            FUV, UV = _setaside_uvs(F_all, FUV, placed, UV, len(mesh.V))
+    if mode == "xatlas":
+        F_all = np.asarray(F_all, dtype=np.int64)
+    metrics, pixel = _atlas_measures(mesh.V, F_all, UV, FUV, resolution, padding)
+    clock.lap("metrics")
+    guarantees = {"flipped": metrics["flipped"], "mirrored_charts": metrics["mirrored_charts"],
+                  "overlapping_pixels": pixel["overlapping_pixels"],
+                  "charts_with_self_overlap": metrics["charts_with_self_overlap"],
+                  "uv_in_unit_square": metrics["uv_in_unit_square"]}
+    if mode != "xatlas":
+        broken = [k for k, v in guarantees.items() if v is False or (v is not True and v != 0)]
+        if broken:
+            raise ProcessingError("internal check failed: " + ", ".join(f"{k}={guarantees[k]}" for k in broken), inp)
     header = f"uvtool {__version__} unwrap --method {method}\nsource: {inp}"
-    write_mesh(out, mesh.V, F_out, UV_out, header=header)
+    groups = None
+    if mode != "disk":
+        from .metrics.atlas import chart_labels
+
+        groups = chart_labels(FUV)
+    write_mesh(out, mesh.V, F_all, UV, FUV, header=header)
+    if chart_ids is not None:
+        from .io import write_lines
+
+        write_lines(chart_ids, (groups if groups is not None else np.zeros(len(F_all), dtype=np.int64)).tolist())
     clock.lap("write")
     rep = {
         "uvtool_version": __version__,
         "command": "unwrap",
         "input": str(inp),
         "output": str(out),
+        "mode": mode,
         "method": method,
-        "options": {"boundary": boundary, "iterations": iterations},
+        "options": {"boundary": boundary, "iterations": iterations, "atlas": bool(atlas),
+                    "max_stretch": max_stretch, "max_charts": max_charts, "resolution": resolution,
+                    "padding": padding, "texels_per_unit": texels_per_unit},
         "mesh": {"vertices": int(len(mesh.V)), "faces": int(len(mesh.F)),
                  "used_vertices": int(len(clean.V)), "used_faces": int(len(clean.F))},
         "repairs": repairs,
-        "topology": info["topology"],
-        "uv": {"scale": float(info["scale"]) / extent, "offset": [float(x) for x in info["offset"]],
-               "mirrored": bool(info["mirrored"])},
-        "metrics": metrics,
-        "method_info": _jsonable(info["method_info"]),
+        "notes": notes,
+        "topology": _jsonable(topo),
+        # UV length per unit of the file's length (xatlas: unknown), and in pixels
+        "uv": {"scale": scale, "texels_per_unit": None if scale is None else scale * resolution},
+        "charts": metrics["charts"],
+        "utilization": pixel["utilization"],
+        "guarantees": guarantees,
+        "metrics": dict(metrics, overlapping_pixels=pixel["overlapping_pixels"], utilization=pixel["utilization"]),
+        "method_info": _jsonable(method_info),
         "timings": dict(clock.stages, total=round(sum(clock.stages.values()), 6)),
     }
     if report:
@@ -158,13 +320,31 @@ def unwrap_file(inp, out, method="slim", boundary="circle", iterations=None, rep
     return rep
 
 
-def stats_file(path):
-    """Distortion metrics of the UVs stored in a mesh file, as a dict."""
+def _atlas_measures(V, F, UV, FUV, resolution, padding):
+    """atlas_metrics plus the pixel report over faces of positive 3D area."""
+    from .atlas.raster import atlas_pixel_report
+    from .metrics.atlas import atlas_metrics, chart_labels
+    from .operators.geometry import doublearea
+
+    from .metrics.distortion import _unit
+
+    metrics = atlas_metrics(V, F, UV, FUV)
+    a = doublearea(_unit(np.asarray(V, dtype=np.float64))[0], F)  # unit copy: any coordinate range
+    good = a > 1e-12 * max(a.max(initial=0.0), 1e-300)
+    labels = chart_labels(FUV)
+    pixel = atlas_pixel_report(UV, FUV[good], labels[good], resolution, padding)
+    return metrics, pixel
+
+
+def stats_file(path, resolution=2048, padding=4):
+    """Metrics of the UVs stored in a mesh file (the same keys as the unwrap report's), as a dict."""
     mesh = read_mesh(path, with_uv=True)
     if mesh.UV is None:
         raise InputError("no texture coordinates (vt) in file", path)
+    metrics, pixel = _atlas_measures(mesh.V, mesh.F, mesh.UV, mesh.FUV, resolution, padding)
+    metrics.update(overlapping_pixels=pixel["overlapping_pixels"], utilization=pixel["utilization"])
     return {"uvtool_version": __version__, "input": str(path), "faces": int(len(mesh.F)),
-            "uv_vertices": int(len(mesh.UV)), "metrics": distortion_metrics(mesh.V, mesh.F, mesh.UV, mesh.FUV)}
+            "uv_vertices": int(len(mesh.UV)), "resolution": resolution, "padding": padding, "metrics": metrics}
 
 
 def _jsonable(obj):

@@ -13,6 +13,7 @@ log = logging.getLogger("uvtool")
 COMMANDS = {
     "unwrap": "uvtool.cli.unwrap:unwrap",
     "stats": "uvtool.cli.stats:stats",
+    "compare": "uvtool.cli.compare:compare",
 }
 
 

@@ -12,38 +12,65 @@ log = logging.getLogger("uvtool")
 
 
 def _method_names():
-    return sorted(METHODS)
+    return sorted(METHODS) + ["xatlas"]
 
 
 @click.command()
 @INPUT
-@output_option([".obj", ".ply"])
-@click.option("-m", "--method", type=click.Choice(_method_names()), default="slim", show_default=True,
-              help="Flattening method (see docs/methods.md).")
+@output_option([".obj", ".ply", ".glb"])
+@click.option("-m", "--method", type=click.Choice(_method_names()), default=None,
+              help="Flattener: of the single chart of a disk (default slim) or of each atlas chart "
+                   "(default arap); 'xatlas' runs the xatlas baseline instead (see docs/methods.md).")
+@click.option("--atlas", is_flag=True, help="Make an atlas even when the mesh is a single disk.")
+@click.option("--max-stretch", type=click.FloatRange(1.0, min_open=True), default=None, metavar="L2",
+              help="Atlas: split charts until each one's Sander L2 stretch is at most this [default: 1.05]. "
+                   "Larger values give fewer charts and shorter seams.")
+@click.option("--max-charts", type=click.IntRange(1), default=None, metavar="N",
+              help="Atlas: stop splitting for stretch at N charts (charts are still split where a "
+                   "flattening flips or overlaps).")
+@click.option("--resolution", type=click.IntRange(64, 16384), default=2048, show_default=True,
+              help="Atlas size in pixels, for padding and the pixel-level overlap check (512-8192 typical).")
+@click.option("--padding", type=click.IntRange(0, 64), default=4, show_default=True,
+              help="Atlas: pixels kept free around every chart.")
+@click.option("--texels-per-unit", type=click.FloatRange(0, min_open=True), default=None, metavar="T",
+              help="Atlas: fixed texel density (pixels per unit of the mesh's length) instead of the "
+                   "largest that fits; fails if the charts do not fit.")
 @click.option("--boundary", type=click.Choice(["circle", "square"]), default="circle", show_default=True,
               help="Convex boundary shape for fixed-boundary methods (tutte, harmonic, mean-value).")
 @click.option("--iterations", type=click.IntRange(1, 10000), default=None,
               help="Maximum iterations of iterative methods (arap, slim, scp).")
+@click.option("--chart-ids", type=click.Path(dir_okay=False), default=None, metavar="TXT",
+              help="Also write the chart id of every output face, one per line.")
 @report_option()
 @click.option("--json", "as_json", is_flag=True, help="Print the report as JSON on stdout.")
-def unwrap(input_path, output, method, boundary, iterations, report, as_json):
-    """Flatten a mesh with one boundary loop into [0,1]^2.
+def unwrap(input_path, output, method, atlas, max_stretch, max_charts, resolution, padding, texels_per_unit,
+           boundary, iterations, chart_ids, report, as_json):
+    """Flatten any mesh into [0,1]^2: one chart for a disk, else a packed atlas.
 
     The output keeps the input's vertices exactly (order, count, values); UVs
-    are written as vt with f v/vt (OBJ) or texture coordinates (PLY).
+    are written as vt with f v/vt (OBJ), per-corner texture coordinates (PLY),
+    or a GLB with an embedded checker texture for a quick look. Every atlas is
+    checked: no flipped triangle, no mirrored chart, no overlap at pixel level
+    (with the padding), all UVs in [0,1]^2.
     """
     import os
 
     from ..unwrap import unwrap_file
 
-    if report and os.path.abspath(report) == os.path.abspath(output):
-        raise click.UsageError("--report must not be the output mesh")
+    for extra in (report, chart_ids):
+        if extra and os.path.abspath(extra) == os.path.abspath(output):
+            raise click.UsageError("--report/--chart-ids must not be the output mesh")
 
-    rep = unwrap_file(input_path, output, method=method, boundary=boundary, iterations=iterations, report=report)
+    rep = unwrap_file(input_path, output, method=method, boundary=boundary, iterations=iterations, report=report,
+                      atlas=atlas, max_stretch=max_stretch, max_charts=max_charts, resolution=resolution,
+                      padding=padding, texels_per_unit=texels_per_unit, chart_ids=chart_ids)
     for r in rep["repairs"]:
         log.warning("%s: repaired: %s (%d)", input_path, r["detail"], r["count"])
+    for n in rep["notes"]:
+        log.info("%s: %s", input_path, n)
     m = rep["metrics"]
-    log.info("%s -> %s: %s, %d faces, L2 stretch %s, flipped %d, %.3f s", input_path, output, method,
-             m["faces"], m["stretch_l2"], m["flipped"], rep["timings"]["total"])
+    log.info("%s -> %s: %s %s, %d faces, %d charts, L2 stretch %s, utilization %.3f, %.3f s", input_path, output,
+             rep["mode"], rep["method"], m["faces"], rep["charts"], m["stretch_l2"], rep["utilization"],
+             rep["timings"]["total"])
     if as_json:
         click.echo(json.dumps(rep, indent=2, sort_keys=True))

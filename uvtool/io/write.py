@@ -114,13 +114,23 @@ def write_ply(path, V, F, UV=None, FUV=None):
 
 
 def write_mesh(path, V, F, UV=None, FUV=None, header=None):
-    """Write OBJ or PLY, chosen by the extension of `path`."""
+    """Write OBJ, PLY or GLB (with a checker texture), chosen by the extension of `path`."""
     ext = os.path.splitext(os.fspath(path))[1].lower()
     if ext == ".obj":
         return write_obj(path, V, F, UV, FUV, header=header)
     if ext == ".ply":
         return write_ply(path, V, F, UV, FUV)
-    raise InputError(f"unsupported output format {ext or '(no extension)'!r}; use .obj or .ply", path)
+    if ext == ".glb":
+        from .glb import write_glb
+
+        return write_glb(path, V, F, UV, FUV)
+    raise InputError(f"unsupported output format {ext or '(no extension)'!r}; use .obj, .ply or .glb", path)
+
+
+def write_lines(path, values):
+    """Write one value per line, atomically (e.g. a chart id per face)."""
+    with atomic_write(path) as fh:
+        fh.writelines(f"{v}\n" for v in values)
 
 
 def write_json(path, obj):

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from ..geometry import assemble_rhs, assemble_scalar_stiffness, closest_rotations, jacobians, local_gradients
+from ..geometry import assemble_scalar_stiffness, local_gradients
 from ..geometry.jacobian import triplets_to_csr
 from ..solvers import FixedSolver
 from .lscm import lscm
@@ -42,18 +42,35 @@ def arap(V, F, iterations=100, tol=1e-6, init=None, info=None):
     pin = np.array([F[0, 0]])
     area = float(A.sum())
     solver = FixedSolver(S, pin)
+    # contiguous per-corner gradient components: the loop below is all 1D arithmetic
+    g = [(np.ascontiguousarray(G[:, k, 0]), np.ascontiguousarray(G[:, k, 1])) for k in range(3)]
+    idx = F.T.ravel()
     energies = []
     for _ in range(iterations):
-        J = jacobians(G, UV, F)
-        R = closest_rotations(J)
-        energies.append(arap_energy(J, R, A))
+        C = UV[F]
+        u = [np.ascontiguousarray(C[:, k, 0]) for k in range(3)]
+        v = [np.ascontiguousarray(C[:, k, 1]) for k in range(3)]
+        a = u[0] * g[0][0] + u[1] * g[1][0] + u[2] * g[2][0]  # J = [[a, b], [c, d]]
+        b = u[0] * g[0][1] + u[1] * g[1][1] + u[2] * g[2][1]
+        c = v[0] * g[0][0] + v[1] * g[1][0] + v[2] * g[2][0]
+        d = v[0] * g[0][1] + v[1] * g[1][1] + v[2] * g[2][1]
+        # nearest rotation [[cs, -sn], [sn, cs]]: the similarity part of J, normalized
+        x, y = a + d, c - b
+        r = np.hypot(x, y)
+        ok = r > 0
+        cs = np.where(ok, x / np.where(ok, r, 1.0), 1.0)
+        sn = np.where(ok, y / np.where(ok, r, 1.0), 0.0)
+        energies.append(float(np.sum(A * ((a - cs) ** 2 + (b + sn) ** 2 + (c - sn) ** 2 + (d - cs) ** 2))))
         if energies[-1] <= 1e-12 * area:  # already an isometry (a developable input)
             break
         if len(energies) > 1 and energies[-2] - energies[-1] <= tol * energies[-2]:
             break
-        UV = solver.solve(UV[pin], c=-assemble_rhs(G, R, A, F, n))
+        # rhs = sum_f A_f G_f R_f, scattered to the corners
+        ru = np.concatenate([A * (gk0 * cs - gk1 * sn) for gk0, gk1 in g])
+        rv = np.concatenate([A * (gk0 * sn + gk1 * cs) for gk0, gk1 in g])
+        rhs = np.stack([np.bincount(idx, ru, minlength=n), np.bincount(idx, rv, minlength=n)], axis=1)
+        UV = solver.solve(UV[pin], c=-rhs)
     if info is not None:
         info["iterations"] = len(energies)
         info["energy"] = energies
     return UV
-

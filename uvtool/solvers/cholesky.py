@@ -41,7 +41,7 @@ def _quiet_stderr():
 #: closed, sphere-like meshes with more fill CHOLMOD's supernodal code wins from ~40k
 #: (LDL 1.3x slower at 41k, 2.6x at 164k). cholespy ships the reference BLAS, which
 #: limits CHOLMOD. Size alone is a crude rule; callers that know better pass `backend`.
-AUTO_LDL_MAX = 250_000
+AUTO_LDL_MAX = 20_000
 
 
 class SPDSolver:

@@ -8,7 +8,7 @@ from .components import connected_components, euler_characteristic
 from .edges import edge_face_counts
 from .orientation import orient_faces
 
-_ATLAS = "only single-disk meshes can be unwrapped until atlas mode exists"
+_ATLAS = "not a single disk (uvtool unwrap makes an atlas of it)"
 
 
 def check_disk(F, path=None):

@@ -1,0 +1,306 @@
+"""Pixel coverage (uvtool.atlas.raster) and chart packing (uvtool.atlas.pack)."""
+
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from uvtool.atlas.pack import _Charts, pack_charts
+from uvtool.atlas.raster import atlas_pixel_report, center_coverage, conservative_pixels
+from uvtool.errors import ProcessingError
+
+
+# ---------------------------------------------------------------- exact brute force (slow)
+def _orient(a, b, c):
+    return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+
+
+def _on_segment(p, a, b):
+    return _orient(a, b, p) == 0 and min(a[0], b[0]) <= p[0] <= max(a[0], b[0]) and min(a[1], b[1]) <= p[1] <= max(
+        a[1], b[1]
+    )
+
+
+def _segments_meet(a, b, c, d):
+    """Closed segments ab and cd intersect (exact, collinear cases included)."""
+    o1, o2, o3, o4 = _orient(a, b, c), _orient(a, b, d), _orient(c, d, a), _orient(c, d, b)
+    if ((o1 > 0 and o2 < 0) or (o1 < 0 and o2 > 0)) and ((o3 > 0 and o4 < 0) or (o3 < 0 and o4 > 0)):
+        return True
+    return _on_segment(c, a, b) or _on_segment(d, a, b) or _on_segment(a, c, d) or _on_segment(b, c, d)
+
+
+def _in_triangle(p, T):
+    if _orient(*T) == 0:  # zero area: on one of its segments
+        return any(_on_segment(p, T[k], T[(k + 1) % 3]) for k in range(3))
+    s = [_orient(T[k], T[(k + 1) % 3], p) for k in range(3)]
+    return all(x >= 0 for x in s) or all(x <= 0 for x in s)
+
+
+def _brute_conservative(P, F, R):
+    """Pixels whose closed square meets a closed triangle: vertex-in, corner-in or edges crossing."""
+    out = set()
+    for tri in F:
+        T = [tuple(Fraction(float(x)) * R for x in P[v]) for v in tri]
+        for j in range(R):
+            for i in range(R):
+                sq = [(Fraction(i), Fraction(j)), (Fraction(i + 1), Fraction(j)), (Fraction(i + 1), Fraction(j + 1)),
+                      (Fraction(i), Fraction(j + 1))]
+                hit = any(i <= t[0] <= i + 1 and j <= t[1] <= j + 1 for t in T)
+                hit = hit or any(_in_triangle(q, T) for q in sq)
+                hit = hit or any(
+                    _segments_meet(T[k], T[(k + 1) % 3], sq[l], sq[(l + 1) % 4]) for k in range(3) for l in range(4)
+                )
+                if hit:
+                    out.add(j * R + i)
+    return out
+
+
+def _random_triangles(rng, R, m):
+    """Small triangles on a 1/(4R) lattice (exact in binary): many touch pixel borders exactly."""
+    P, F = [], []
+    for t in range(m):
+        base = rng.integers(0, 4 * R, 2)
+        kind = t % 5
+        d = rng.integers(-6, 7, (3, 2))
+        d[0] = 0
+        if kind == 1:  # segment
+            d[2] = d[1]
+        elif kind == 2:  # point
+            d[:] = 0
+        elif kind == 3:  # collinear, three distinct points
+            d[2] = 2 * d[1]
+        pts = np.clip(base + d, 0, 4 * R) / (4.0 * R)
+        F.append([len(P), len(P) + 1, len(P) + 2])
+        P.extend(pts)
+    return np.array(P), np.array(F)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_conservative_pixels_matches_exact_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    R = 8
+    P, F = _random_triangles(rng, R, 40)
+    pix, face = conservative_pixels(P, F, R, return_faces=True)
+    for f in range(len(F)):
+        got = set(pix[face == f].tolist())
+        assert got == _brute_conservative(P, F[f:f + 1], R), (f, P[F[f]] * R)
+    assert np.array_equal(conservative_pixels(P, F, R), np.unique(pix))
+
+
+def test_conservative_pixels_hand_cases():
+    # a point on a pixel corner touches the 4 pixels around it
+    P = np.array([[0.5, 0.5]] * 3)
+    assert conservative_pixels(P, np.array([[0, 1, 2]]), 4).tolist() == [5, 6, 9, 10]
+    # a triangle inside pixel (1, 2) of a 4-grid
+    P = np.array([[0.3, 0.55], [0.45, 0.55], [0.3, 0.7]])
+    assert conservative_pixels(P, np.array([[0, 1, 2]]), 4).tolist() == [2 * 4 + 1]
+
+
+def test_center_coverage_square_and_utilization():
+    R = 16
+    # axis-aligned square [2/16, 6/16] x [3/16, 5/16]: centres of columns 2..5, rows 3..4
+    P = np.array([[2, 3], [6, 3], [6, 5], [2, 5]]) / R
+    F = np.array([[0, 1, 2], [0, 2, 3]])
+    want = sorted(j * R + i for j in (3, 4) for i in (2, 3, 4, 5))
+    assert center_coverage(P, F, R).tolist() == want
+    assert center_coverage(P, F[:, ::-1], R).tolist() == want  # either orientation
+    rep = atlas_pixel_report(P, F, np.zeros(2, int), R, 2)
+    assert rep["utilization"] == pytest.approx(8 / R**2)
+    assert rep["overlapping_pixels"] == 0 and rep["out_of_bounds"] == 0
+
+
+def test_center_coverage_agrees_with_area():
+    rng = np.random.default_rng(5)
+    P = rng.random((300, 2))
+    F = np.arange(300).reshape(-1, 3)
+    R = 512
+    pix, face = center_coverage(P, F, R, return_faces=True)
+    d1, d2 = P[F[:, 1]] - P[F[:, 0]], P[F[:, 2]] - P[F[:, 0]]
+    area = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) * R * R
+    counts = np.bincount(face, minlength=len(F))
+    assert np.allclose(counts, area, rtol=0.05, atol=2 * R * 0.05)
+
+
+def _two_squares(gap_pixels, R=64):
+    a = np.array([[10, 10], [20, 10], [20, 20], [10, 20]], float)
+    b = a + [10 + gap_pixels, 0]
+    P = np.concatenate([a, b]) / R
+    F = np.array([[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]])
+    return P, F, np.array([0, 0, 1, 1]), R
+
+
+def test_atlas_pixel_report_padding():
+    # squares [10, 20] and [23, 33] in pixels: covered columns 9..20 and 22..33, 1 free column
+    P, F, chart, R = _two_squares(3)
+    assert atlas_pixel_report(P, F, chart, R, 4)["overlapping_pixels"] > 0
+    assert atlas_pixel_report(P, F, chart, R, 2)["overlapping_pixels"] > 0  # distance 2 <= 2
+    assert atlas_pixel_report(P, F, chart, R, 1)["overlapping_pixels"] == 0
+    P, F, chart, R = _two_squares(5)  # covered 9..20 and 24..35: distance 4
+    assert atlas_pixel_report(P, F, chart, R, 4)["overlapping_pixels"] > 0
+    assert atlas_pixel_report(P, F, chart, R, 2)["overlapping_pixels"] == 0
+    # two charts sharing pixels: overlapping at padding 0
+    P, F, chart, R = _two_squares(-2)
+    rep = atlas_pixel_report(P, F, chart, R, 0)
+    assert rep["overlapping_pixels"] > 0
+    Q = P.copy()
+    Q[0] = [-0.1, 0.2]
+    assert atlas_pixel_report(Q, F, chart, R, 0)["out_of_bounds"] == 1
+
+
+# ---------------------------------------------------------------------------- packing
+def _polygon_chart(rng, n, scale, aspect=1.0, rough=0.0):
+    """A star-shaped polygon fan-triangulated from its centre (counter-clockwise)."""
+    t = np.sort(rng.random(n)) * 2 * np.pi
+    r = np.exp(rough * rng.normal(size=n))
+    P = np.r_[[[0.0, 0.0]], np.stack([r * np.cos(t), aspect * r * np.sin(t)], 1)] * scale
+    F = np.array([[0, 1 + i, 1 + (i + 1) % n] for i in range(n)])
+    a = rng.random() * 2 * np.pi
+    Rm = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    return P @ Rm.T + rng.normal(size=2) * 5, F
+
+
+def _l_chart(scale, a=0.3, b=0.4):
+    P = np.array([[0, 0], [b, 0], [1, 0], [1, a], [b, a], [0, a], [b, 1], [0, 1]], float) * scale
+    F = np.array([[0, 1, 4], [0, 4, 5], [1, 2, 3], [1, 3, 4], [5, 4, 6], [5, 6, 7]])
+    return P, F
+
+
+def _chart_set(seed):
+    rng = np.random.default_rng(seed)
+    charts = []
+    for i in range(25):
+        kind = i % 4
+        s = np.exp(rng.normal(0, 0.7))
+        if kind == 0:  # single triangle
+            charts.append((rng.random((3, 2)) * s, np.array([[0, 1, 2]])))
+            if _signed_area2(charts[-1][0], np.array([[0, 1, 2]]))[0] < 0:
+                charts[-1] = (charts[-1][0], np.array([[0, 2, 1]]))
+        elif kind == 1:
+            charts.append(_polygon_chart(rng, int(rng.integers(3, 40)), s, rng.uniform(0.2, 1), rng.uniform(0, 0.4)))
+        elif kind == 2:
+            charts.append(_l_chart(s))
+        else:
+            charts.append(_polygon_chart(rng, 8, s * 0.01))  # tiny
+    charts.append(_polygon_chart(rng, 60, 8.0, 0.8, 0.2))  # one huge
+    charts.append((np.full((3, 2), 0.7), np.array([[0, 1, 2]])))  # zero size
+    return charts
+
+
+def _report(charts, placed, R, pad):
+    off = np.cumsum([0] + [len(p) for p in placed])
+    UV = np.concatenate(placed)
+    F = np.concatenate([f + o for (_, f), o in zip(charts, off)])
+    chart = np.repeat(np.arange(len(charts)), [len(f) for _, f in charts])
+    return atlas_pixel_report(UV, F, chart, R, pad)
+
+
+def _signed_area2(P, F):
+    d1, d2 = P[F[:, 1]] - P[F[:, 0]], P[F[:, 2]] - P[F[:, 0]]
+    return d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+
+
+def _check_rigid(charts, placed, info, R):
+    """Each chart moved by rotation + translation with the common scale s / R."""
+    k = info["texels_per_unit"] / R
+    for c, ((P, F), Q) in enumerate(zip(charts, placed)):
+        assert Q.shape == P.shape
+        assert (Q >= 0).all() and (Q <= 1).all()
+        # pairwise distances scale by k, signed areas by k^2 (no reflection)
+        dP = np.linalg.norm(P[:, None] - P[None], axis=2)
+        dQ = np.linalg.norm(Q[:, None] - Q[None], axis=2)
+        assert np.allclose(dQ, k * dP, atol=1e-9)
+        assert np.allclose(_signed_area2(Q, F), k * k * _signed_area2(P, F), atol=1e-12)
+        # and the reported angle + translation reproduce the placement
+        a = info["rotations"][c]
+        Rm = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+        assert np.allclose(k * P @ Rm.T + info["translations"][c], Q, atol=1e-9)
+
+
+@pytest.mark.parametrize("R,pad,seed", [(256, 4, 0), (512, 2, 1), (1024, 3, 2), (300, 0, 3), (2048, 4, 4)])
+def test_pack_padding_bounds_rigidity(R, pad, seed):
+    charts = _chart_set(seed)
+    placed, info = pack_charts(charts, resolution=R, padding=pad)
+    rep = _report(charts, placed, R, pad)
+    assert rep["overlapping_pixels"] == 0
+    assert rep["out_of_bounds"] == 0
+    assert info["atlas_height_used"] <= R
+    _check_rigid(charts, placed, info, R)
+    # utilization in info is the area fraction, close to the pixel-centre one
+    assert abs(info["utilization"] - rep["utilization"]) < 0.03
+    # the border margin: no covered pixel within ceil(pad / 2) of the edge
+    m = (pad + 1) // 2
+    off = np.cumsum([0] + [len(p) for p in placed])
+    pix = conservative_pixels(np.concatenate(placed), np.concatenate([f + o for (_, f), o in zip(charts, off)]), R)
+    i, j = pix % R, pix // R
+    assert i.min() >= m and j.min() >= m and i.max() <= R - 1 - m and j.max() <= R - 1 - m
+
+
+def test_pack_footprint_contains_conservative_pixels():
+    """The boundary-only footprint of each chart covers all its triangles' pixels."""
+    rng = np.random.default_rng(7)
+    charts = [_polygon_chart(rng, 30, 1.0, 0.6, 0.3), _l_chart(1.3), (np.full((3, 2), 0.2), np.array([[0, 1, 2]]))]
+    V = rng.random((40, 2))  # a chart with clockwise faces (not a disk): rasterized whole
+    charts.append((V, np.arange(39).reshape(-1, 3)))
+    ch = _Charts(charts)
+    for s, r in [(37.0, 0), (211.3, 2), (90.0, 1)]:
+        dims, cols, rows = ch.profiles(s, r)
+        Q, ext = ch.variants[0][1], ch.variants[0][2]
+        for c, (_, F) in enumerate(charts):
+            q = Q[ch.voff[c]:ch.voff[c + 1]] * s + (r + 0.5)
+            W, H = dims[c]
+            assert W >= 1 and H >= 1
+            pix = conservative_pixels(q / 4096.0, F, 4096)
+            i, j = pix % 4096, pix // 4096
+            assert i.max() < W - r and j.max() < H - r and i.min() >= r and j.min() >= r
+            bot, top = cols[c][i, 0], cols[c][i, 1]
+            lft, rgt = rows[c][j, 0], rows[c][j, 1]
+            # dilated spans contain every covered pixel with r to spare
+            assert (bot <= j - r).all() and (top >= j + r).all()
+            assert (lft <= i - r).all() and (rgt >= i + r).all()
+
+
+def test_pack_single_chart_fills_square():
+    rng = np.random.default_rng(3)
+    n = 200
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    disk = (np.r_[[[0, 0]], np.stack([np.cos(t), np.sin(t)], 1)] * 3.0, np.array([[0, 1 + i, 1 + (i + 1) % n] for i in range(n)]))
+    placed, info = pack_charts([disk], 1024, 4)
+    rep = _report([disk], placed, 1024, 4)
+    assert rep["utilization"] > 0.74  # pi / 4 minus the margins
+    # a long thin rectangle is turned to the diagonal of the square
+    bar = (np.array([[0, 0], [10, 0], [10, 0.5], [0, 0.5]]), np.array([[0, 1, 2], [0, 2, 3]]))
+    placed, info = pack_charts([bar], 512, 2)
+    assert info["texels_per_unit"] * 10 > 512  # longer than the side: diagonal placement
+    assert _report([bar], placed, 512, 2)["out_of_bounds"] == 0
+    _check_rigid([bar], placed, info, 512)
+    assert rng is not None
+
+
+def test_pack_texels_per_unit_and_too_big():
+    charts = _chart_set(5)
+    placed, info = pack_charts(charts, 512, 4)
+    tpu = 0.7 * info["texels_per_unit"]
+    placed2, info2 = pack_charts(charts, 512, 4, texels_per_unit=tpu)
+    assert info2["texels_per_unit"] == tpu
+    _check_rigid(charts, placed2, info2, 512)
+    assert _report(charts, placed2, 512, 4)["overlapping_pixels"] == 0
+    with pytest.raises(ProcessingError, match="do not fit"):
+        pack_charts(charts, 512, 4, texels_per_unit=2.0 * info["texels_per_unit"])
+
+
+def test_pack_deterministic_and_utilization():
+    rng = np.random.default_rng(11)
+    charts = [_polygon_chart(rng, 12, np.exp(rng.normal(0, 0.4)), rng.uniform(0.5, 1)) for _ in range(40)]
+    a, ia = pack_charts(charts, 1024, 4)
+    b, ib = pack_charts(charts, 1024, 4)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert ia["texels_per_unit"] == ib["texels_per_unit"]
+    rep = _report(charts, a, 1024, 4)
+    assert rep["overlapping_pixels"] == 0
+    assert rep["utilization"] > 0.6  # convex-ish charts pack well (about 0.7)
+
+
+def test_pack_too_many_charts_raise():
+    tri = (np.array([[0.0, 0], [1, 0], [0, 1]]), np.array([[0, 1, 2]]))
+    with pytest.raises(ProcessingError):
+        pack_charts([tri] * 200, resolution=32, padding=4)

@@ -1,0 +1,1 @@
+"""Texture atlases: topology pre-processing, segmentation into charts, checks, packing."""

@@ -1,0 +1,159 @@
+"""One chart: its topology test, its flattening, and the checks it must pass.
+
+A chart is accepted only when it is an edge-manifold, orientable topological
+disk whose flattening has no flipped or degenerate triangle, a simple
+(non-self-intersecting) boundary, and Sander L2 stretch within the bound. A
+locally injective map of a disk with a simple boundary is globally injective,
+so such a chart cannot overlap itself.
+"""
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+from ..errors import ProcessingError
+from ..metrics.distortion import boundary_self_intersections, face_singular_values
+from ..operators.geometry import doublearea, signed_doublearea_2d
+from ..topology.edges import directed_edges, unique_edges
+from ..topology.orientation import orient_faces
+
+
+def local_mesh(F):
+    """Compact a face subset's vertex ids.
+
+    Returns
+    -------
+    verts : (k,) int64
+        Global vertex of each local vertex (sorted).
+    Fl : (m, 3) int64
+        Faces in local ids.
+    """
+    verts, inv = np.unique(F, return_inverse=True)
+    return verts, inv.reshape(F.shape).astype(np.int64)
+
+
+def disk_faces(Fl, V=None):
+    """Orient a chart's faces consistently if it is a topological disk, else None.
+
+    Parameters
+    ----------
+    Fl : (m, 3) int64
+        Local faces (ids 0..k-1, all used).
+    V : (k, 3) float64, optional
+        Positions; when given, a re-oriented chart keeps the winding of the
+        larger area.
+
+    Returns
+    -------
+    (m, 3) int64 or None
+        The faces, with windings made consistent; None when the faces are not
+        one edge-manifold orientable disk (Euler characteristic 1, one boundary
+        loop through distinct vertices).
+    """
+    m = len(Fl)
+    k = int(Fl.max()) + 1
+    E, he = unique_edges(Fl)
+    counts = np.bincount(he, minlength=len(E))
+    if np.any(counts > 2) or k - len(E) + m != 1:
+        return None
+    H = directed_edges(Fl)
+    key = H[:, 0] * k + H[:, 1]
+    if len(np.unique(key)) != len(key):  # some edge runs the same way in two faces
+        F2, flip, orientable = orient_faces(Fl)
+        if not orientable:
+            return None
+        if V is not None:
+            a = doublearea(V, Fl)
+            if a[flip].sum() > 0.5 * a.sum():
+                F2 = F2[:, [0, 2, 1]]
+        Fl = F2
+    B = E[counts == 1]
+    if len(B) == 0:
+        return None
+    deg = np.bincount(B.ravel(), minlength=k)
+    if np.any(deg[deg > 0] != 2):  # the boundary touches itself at a vertex
+        return None
+    A = sp.coo_matrix((np.ones(len(B)), (B[:, 0], B[:, 1])), shape=(k, k))
+    ncomp, lab = connected_components(A, directed=False)
+    if len(np.unique(lab[deg > 0])) != 1:
+        return None
+    return Fl
+
+
+def triangle_chart(V, F):
+    """Isometric UVs of one triangle, counter-clockwise: (3, 2) float64."""
+    p0, p1, p2 = V[F[0]]
+    e1, e2 = p1 - p0, p2 - p0
+    l1 = float(np.linalg.norm(e1))
+    x = e1 / l1
+    a = float(e2 @ x)
+    b = float(np.linalg.norm(e2 - a * x))
+    UV = np.zeros((3, 2))
+    UV[F[0, 1]] = (l1, 0.0)
+    UV[F[0, 2]] = (a, b)
+    return UV
+
+
+def chart_stretch(V, F, UV):
+    """Sander L2 stretch of a chart's map, normalized by its total areas (1 is isometric)."""
+    s1, s2, area = face_singular_values(V, F, UV)
+    a1, a2 = np.abs(s1), np.abs(s2)
+    if np.any(a2 <= 0):
+        return np.inf
+    auv = np.sum(np.abs(signed_doublearea_2d(UV, F))) / 2
+    w = area / area.sum()
+    return float(np.sqrt(np.sum(w * (1 / a1 ** 2 + 1 / a2 ** 2) / 2)) * np.sqrt(auv / area.sum()))
+
+
+def flatten_chart(V, Fl, flatten, max_stretch=np.inf, init=None):
+    """Flatten a disk chart and check it.
+
+    Parameters
+    ----------
+    V : (k, 3) float64
+    Fl : (m, 3) int64
+        Consistently oriented disk (from `disk_faces`).
+    flatten : callable
+        ``flatten(V, F) -> UV (k, 2)``, a registered method.
+    max_stretch : float
+        Bound on the chart's L2 stretch.
+    init : (k, 2) float64, optional
+        Starting map for iterative flatteners (passed as ``init=``).
+
+    Returns
+    -------
+    UV : (k, 2) float64 or None
+        Counter-clockwise, scaled so the UV area equals the 3D area; None when
+        the solver failed or a triangle flipped (with "overlap" or "stretch"
+        the map is returned: it is locally injective, a good start for the
+        halves).
+    status : str
+        "ok", or what failed: "solver", "flipped", "overlap", "stretch".
+    stretch : float
+    """
+    if len(Fl) == 1:
+        return triangle_chart(V, Fl), "ok", 1.0
+    try:
+        with np.errstate(all="ignore"):
+            UV = np.asarray(flatten(V, Fl) if init is None else flatten(V, Fl, init=init), dtype=np.float64)
+    except (ProcessingError, ValueError, ArithmeticError, np.linalg.LinAlgError, RuntimeError):
+        return None, "solver", np.inf
+    if UV.shape != (len(V), 2) or not np.all(np.isfinite(UV)):
+        return None, "solver", np.inf
+    a = signed_doublearea_2d(UV, Fl)
+    if a.sum() < 0:  # a mirrored layout: reflect it back (the surface's own orientation)
+        UV[:, 0] = -UV[:, 0]
+        a = -a
+    tot = a.sum()
+    if tot <= 0 or a.min() <= 1e-12 * tot:
+        return None, "flipped", np.inf
+    a3 = doublearea(V, Fl).sum()
+    UV = (UV - UV.mean(axis=0)) * np.sqrt(a3 / tot)
+    stretch = chart_stretch(V, Fl, UV)
+    if not np.isfinite(stretch):
+        return None, "flipped", stretch
+    if boundary_self_intersections(UV, Fl):
+        return UV, "overlap", stretch
+    if stretch > max_stretch:
+        return UV, "stretch", stretch
+    return UV, "ok", stretch

@@ -1,0 +1,250 @@
+"""The atlas pipeline over arrays: pieces -> charts -> checked flattenings -> packing.
+
+Segmentation is top-down: every manifold piece starts as one chart; a chart
+that is not a disk, whose flattening fails a guarantee (a flipped triangle, a
+self-overlapping boundary, a solver failure) or whose L2 stretch exceeds the
+bound is bisected along a seam-aware dual-graph bisector, and its halves are
+tried again. Single triangles always pass, so this terminates; only the charts
+that need it are split, which keeps chart counts low.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..param import get_method
+from .charts import disk_faces, flatten_chart, local_mesh
+from .coarse import COARSE_ABOVE, coarse_parts
+from .preprocess import manifold_pieces, weld_coincident
+from .segment import dual_graph, bisect
+
+#: Default bound on each chart's Sander L2 stretch.
+MAX_STRETCH = 1.05
+#: A half of a chart split for stretch that keeps more than this fraction of its
+#: parent's excess stretch (L2 - 1) is kept as it is: splitting does not help there.
+NO_PROGRESS = 0.9
+
+
+@dataclass
+class Chart:
+    """One accepted chart.
+
+    Attributes
+    ----------
+    faces : (m,) int64
+        Face ids (into the pre-processed mesh).
+    verts : (k,) int64
+        Split-vertex ids of the chart's local vertices.
+    F : (m, 3) int64
+        Local faces, counter-clockwise in `UV`.
+    UV : (k, 2) float64
+        Flattening with UV area equal to 3D area.
+    stretch : float
+    """
+
+    faces: np.ndarray
+    verts: np.ndarray
+    F: np.ndarray
+    UV: np.ndarray
+    stretch: float
+
+
+@dataclass
+class Segmentation:
+    charts: list
+    pieces: object
+    stats: dict = field(default_factory=dict)
+
+
+def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatten_options=None,
+            progress=None, coarse=True):
+    """Cut a triangle mesh into checked, flattened disk charts.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+        Positions (unit-size copy recommended).
+    F : (m, 3) int64
+        Faces with positive area and distinct vertices (any topology,
+        orientation, number of components).
+    method : str
+        Per-chart flattener from `uvtool.param.METHODS`.
+    max_stretch : float
+        Charts split until their L2 stretch is at most this.
+    max_charts : int, optional
+        Stop splitting for stretch once this many charts exist (charts are
+        still split where a guarantee fails).
+    flatten_options : dict, optional
+        Passed to the method.
+    progress : callable, optional
+        Called with the number of faces accepted so far.
+    coarse : bool
+        Segment pieces of more than `COARSE_ABOVE` faces on a simplified copy
+        first (`uvtool.atlas.coarse`); the result is checked at full resolution
+        all the same.
+
+    Returns
+    -------
+    Segmentation
+        ``charts`` ordered by their first face; ``pieces`` from
+        `manifold_pieces`; ``stats`` counts of splits by reason.
+    """
+    m = get_method(method)
+    opts = dict(flatten_options or {})
+    if len(F) == 0:
+        return Segmentation(charts=[], pieces=manifold_pieces(V, np.zeros((0, 3), dtype=np.int64)),
+                            stats={"splits": {}})
+
+    takes_init = method in ("arap", "slim")
+
+    def flatten(Vc, Fc, init=None):
+        return m.func(Vc, Fc, **opts) if init is None else m.func(Vc, Fc, init=init, **opts)
+
+    weld = weld_coincident(V)
+    pieces = manifold_pieces(V, weld[F])
+    Fp = pieces.F
+    Vp = V[pieces.vertex]
+    W = dual_graph(Vp, Fp, pieces.glued)
+    order = np.argsort(pieces.labels, kind="stable")
+    bounds = np.flatnonzero(np.r_[True, np.diff(pieces.labels[order]) != 0, True])
+    # work items: (faces, None or (vertices, map) of a parent whose map can start the flattening,
+    # the parent's stretch when it was split for stretch)
+    todo = []
+    for i in range(len(bounds) - 1):
+        faces = np.sort(order[bounds[i]:bounds[i + 1]])
+        parts = None
+        if coarse and len(faces) > COARSE_ABOVE:
+            parts = coarse_parts(Vp, Fp[faces], W[faces][:, faces].tocsr(), lambda Vc, Fc: [
+                c.faces for c in segment(Vc, Fc, method, max_stretch, None, flatten_options, coarse=False).charts])
+        if parts is None:
+            todo.append((faces, None, np.inf))
+        else:
+            todo.extend((faces[p], None, np.inf) for p in parts)
+    charts = []
+    reasons = {"not_disk": 0, "solver": 0, "flipped": 0, "overlap": 0, "stretch": 0, "stretch_kept": 0}
+    done_faces = 0
+    while todo:
+        nxt = []
+        for faces, init, parent_stretch in todo:
+            verts, Fl = local_mesh(Fp[faces])
+            Vl = Vp[verts]
+            Fd = disk_faces(Fl, Vl)
+            if Fd is None:
+                reasons["not_disk"] += 1
+                nxt.extend((half, None, np.inf) for half in bisect(W, faces))
+                continue
+            bound = max_stretch
+            if max_charts is not None and len(charts) + len(todo) + len(nxt) >= max_charts:
+                bound = np.inf
+            start = None
+            if init is not None and takes_init:
+                pv, puv = init  # the parent's vertices (sorted) contain this chart's
+                start = puv[np.searchsorted(pv, verts)]
+            UV, status, stretch = flatten_chart(Vl, Fd, flatten, bound, init=start)
+            if status == "stretch" and stretch - 1.0 > NO_PROGRESS * (parent_stretch - 1.0):
+                # halving did not lower the stretch (rough or noisy surface): more charts will not help
+                status = "ok"
+                reasons["stretch_kept"] += 1
+            if status == "ok":
+                charts.append(Chart(faces, verts, Fd, UV, stretch))
+                done_faces += len(faces)
+                if progress is not None:
+                    progress(done_faces)
+            else:
+                reasons[status] += 1
+                # a locally injective map of the whole is a good start for its halves
+                child = None if UV is None else (verts, UV)
+                ps = stretch if status == "stretch" else np.inf
+                nxt.extend((half, child, ps) for half in bisect(W, faces))
+        todo = nxt
+    charts.sort(key=lambda c: int(c.faces[0]))
+    return Segmentation(charts=charts, pieces=pieces, stats={"splits": reasons})
+
+
+@dataclass
+class Atlas:
+    """A packed atlas over a mesh's faces.
+
+    Attributes
+    ----------
+    UV : (k, 2) float64
+        In [0, 1]^2.
+    FUV : (m, 3) int64
+        UV index of each corner of `F`.
+    F : (m, 3) int64
+        The input faces, with the corner order of the charts' winding (a face
+        is listed with two corners swapped where its winding disagreed with its
+        neighbours').
+    chart : (m,) int64
+        Chart id of each face, numbered by first face.
+    reoriented : (m,) bool
+    segmentation : Segmentation
+    pack_info : dict
+    """
+
+    UV: np.ndarray
+    FUV: np.ndarray
+    F: np.ndarray
+    chart: np.ndarray
+    reoriented: np.ndarray
+    segmentation: object
+    pack_info: dict
+
+
+def build_atlas(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, resolution=2048, padding=4,
+                texels_per_unit=None, flatten_options=None, clock=None, progress=None):
+    """Segment, flatten and pack a mesh into one atlas.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+        Faces with positive area and distinct vertices.
+    method, max_stretch, max_charts, flatten_options
+        See `segment`.
+    resolution, padding, texels_per_unit
+        See `uvtool.atlas.pack.pack_charts` (texels per unit of V's length).
+    clock : object with ``lap(name)``, optional
+        Timed after each stage.
+
+    Returns
+    -------
+    Atlas
+    """
+    from .pack import pack_charts
+
+    seg = segment(V, F, method, max_stretch, max_charts, flatten_options, progress)
+    if clock is not None:
+        clock.lap("segment")
+    placed, info = pack_charts([(c.UV, c.F) for c in seg.charts], resolution=resolution, padding=padding,
+                               texels_per_unit=texels_per_unit)
+    if clock is not None:
+        clock.lap("pack")
+    m = len(F)
+    FUV = np.zeros((m, 3), dtype=np.int64)
+    Fout = np.asarray(F, dtype=np.int64).copy()
+    chart = np.zeros(m, dtype=np.int64)
+    reoriented = np.zeros(m, dtype=bool)
+    pieces = seg.pieces
+    offset = 0
+    for cid, (c, P) in enumerate(zip(seg.charts, placed)):
+        Fp = pieces.F[c.faces]  # split ids, piece winding
+        Lp = np.searchsorted(c.verts, Fp)
+        # the file corner under each piece corner (the piece swapped corners 1, 2 of reoriented faces)
+        Fc = np.asarray(F, dtype=np.int64)[c.faces]
+        r = pieces.reoriented[c.faces]
+        Fc[r] = Fc[r][:, [0, 2, 1]]
+        # corner j of the chart face is corner k of the piece face
+        k = np.argmax(Lp[:, :, None] == c.F[:, None, :], axis=1)
+        Fout[c.faces] = np.take_along_axis(Fc, k, axis=1)
+        FUV[c.faces] = c.F + offset
+        chart[c.faces] = cid
+        offset += len(P)
+    UV = np.concatenate(placed, axis=0) if placed else np.zeros((0, 2))
+    # a face is reoriented when its output winding differs from the input's (cyclic order)
+    same = np.zeros(m, dtype=bool)
+    Fin = np.asarray(F, dtype=np.int64)
+    for s in range(3):
+        same |= np.all(np.roll(Fin, s, axis=1) == Fout, axis=1)
+    reoriented = ~same
+    return Atlas(UV=UV, FUV=FUV, F=Fout, chart=chart, reoriented=reoriented, segmentation=seg, pack_info=info)

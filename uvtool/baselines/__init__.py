@@ -1,0 +1,1 @@
+"""Baselines run through the same outputs and metrics as uvtool (xatlas)."""

@@ -1,0 +1,210 @@
+"""xatlas (Young 2018-, https://github.com/jpcy/xatlas) as a baseline, run in a child process.
+
+xatlas segfaults on some clean meshes (an 81,920-face icosphere,
+``trimesh.creation.icosphere(subdivisions=6)``, with xatlas 0.0.11), which would
+take the whole interpreter down; running it in ``python -m
+uvtool.baselines._xatlas_worker`` turns a crash or a hang into a
+:class:`~uvtool.errors.ProcessingError`.
+
+What the binding returns, checked on xatlas 0.0.11: one output face per input
+face, in input order and with the input winding (``vmapping[indices] == F``);
+faces xatlas ignores (zero-length edges, repeated indices, (near) zero area)
+are kept but their corners belong to no chart and sit at UV (0, 0). UVs are
+xatlas's texel coordinates divided by the atlas width and height.
+"""
+
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from ..errors import InputError, ProcessingError
+from ._xatlas_worker import EXIT_REJECTED
+
+_PKG_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def _worker_command(inp, out, resolution, padding):
+    return [sys.executable, "-m", "uvtool.baselines._xatlas_worker", inp, out,
+            "--resolution", str(int(resolution)), "--padding", str(int(padding))]
+
+
+def _check_input(V, F, path):
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F)
+    if V.ndim != 2 or V.shape[1] != 3 or F.ndim != 2 or F.shape[1] != 3 or len(F) == 0:
+        raise InputError(f"xatlas needs V (n, 3) and a non-empty F (m, 3), got {V.shape} and {F.shape}", path)
+    if not np.issubdtype(F.dtype, np.integer) or F.min() < 0 or F.max() >= len(V):
+        raise InputError("face indices out of range", path)
+    if not np.isfinite(V).all():
+        raise InputError("vertex positions are not finite", path)
+    return V, F.astype(np.int64)
+
+
+def _run_worker(V, F, resolution, padding, timeout, path):
+    """Run the worker and return its output arrays; the temporary folder is always removed."""
+    with tempfile.TemporaryDirectory(prefix="uvtool-xatlas-") as tmp:
+        inp, out = os.path.join(tmp, "in.npz"), os.path.join(tmp, "out.npz")
+        np.savez(inp, V=V, F=F)
+        env = dict(os.environ)
+        # the child must import this very package, installed or not
+        env["PYTHONPATH"] = os.pathsep.join(p for p in (_PKG_ROOT, env.get("PYTHONPATH")) if p)
+        try:
+            proc = subprocess.run(_worker_command(inp, out, resolution, padding), env=env,
+                                  stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                  timeout=timeout)
+        except subprocess.TimeoutExpired:  # run() has killed and reaped the child
+            raise ProcessingError(f"xatlas timed out after {timeout:g} s", path) from None
+        if proc.returncode < 0:
+            try:
+                name = signal.Signals(-proc.returncode).name
+            except ValueError:
+                name = str(-proc.returncode)
+            raise ProcessingError(f"xatlas crashed (signal {name})", path)
+        lines = proc.stderr.decode("utf-8", "replace").strip().splitlines()
+        why = lines[-1][:300] if lines else f"exit status {proc.returncode}"
+        if proc.returncode == EXIT_REJECTED:
+            raise InputError(f"xatlas rejected the mesh: {why}", path)
+        if proc.returncode != 0 or not os.path.exists(out):
+            raise ProcessingError(f"xatlas failed: {why}", path)
+        with np.load(out) as z:
+            return {k: z[k] for k in z.files}
+
+
+def _flatten(P0, P1, P2):
+    """Isometric 2D copies of triangles, counter-clockwise: (g, 3, 2) with corner 0 at the origin."""
+    e1, e2 = P1 - P0, P2 - P0
+    x1 = np.linalg.norm(e1, axis=1)
+    u = np.divide(e1, x1[:, None], out=np.zeros_like(e1), where=x1[:, None] > 0)
+    x2 = np.einsum("ij,ij->i", e2, u)
+    y2 = np.linalg.norm(e2 - x2[:, None] * u, axis=1)
+    T = np.zeros((len(P0), 3, 2))
+    T[:, 1, 0], T[:, 2, 0], T[:, 2, 1] = x1, x2, y2
+    return T
+
+
+def _chart_ignored_faces(V, F, UV, FUV, vmapping, charted, ign, scale):
+    """Give each face xatlas ignored three UV vertices of its own, a flattened copy at atlas scale.
+
+    The copy is anchored at the UV of a charted copy of one of its corners (so a
+    texture shows the colour of the neighbourhood), or at the origin, and
+    shifted into the unit square. Returns the extended UV and vmapping; FUV is
+    changed in place.
+    """
+    g = np.flatnonzero(ign)
+    Fi = F[g]
+    T = _flatten(V[Fi[:, 0]], V[Fi[:, 1]], V[Fi[:, 2]]) * scale  # (g, 3, 2)
+    anchor_of = np.full(len(V), -1, dtype=np.int64)
+    ids = np.flatnonzero(charted)
+    orig, first = np.unique(vmapping[ids], return_index=True)
+    anchor_of[orig] = ids[first]
+    A = anchor_of[Fi]  # (g, 3) charted UV vertex per corner, or -1
+    col = np.argmax(A >= 0, axis=1)
+    a = A[np.arange(len(g)), col]
+    base = np.where((a >= 0)[:, None], UV[np.maximum(a, 0)], 0.0)
+    T = T - T[np.arange(len(g)), col][:, None, :] + base[:, None, :]
+    lo, hi = T.min(axis=1), T.max(axis=1)
+    T += (np.maximum(0.0, -lo) - np.maximum(0.0, hi - 1.0))[:, None, :]
+    new = len(UV) + np.arange(3 * len(g)).reshape(-1, 3)
+    FUV[g] = new
+    return np.vstack([UV, np.clip(T.reshape(-1, 2), 0.0, 1.0)]), np.concatenate([vmapping, Fi.ravel()])
+
+
+def run_xatlas(V, F, resolution=2048, padding=4, timeout=600, path=None):
+    """Chart, parametrize and pack a mesh with xatlas, in a child process.
+
+    xatlas runs with its default chart and pack options except
+    ``PackOptions.resolution`` and ``PackOptions.padding``. With
+    ``texels_per_unit`` left at 0, xatlas estimates the texel density from
+    `resolution`, so the atlas may come out somewhat larger than requested
+    (e.g. 2559 x 2555 for resolution 2048); ``atlas_width`` / ``atlas_height``
+    are what it produced.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+        Passed to xatlas as float32.
+    F : (m, 3) int64
+    resolution, padding : int
+        xatlas ``PackOptions`` (texels).
+    timeout : float
+        Seconds before the child is killed.
+    path : str, optional
+        Named in error messages.
+
+    Returns
+    -------
+    dict
+        ``UV`` (k, 2) float64 in [0, 1]^2 (xatlas texel coordinates divided by
+        the atlas size); ``FUV`` (m, 3) int64, row f is face ``F[f]`` with the
+        same corner order (``vmapping[FUV] == F``); ``vmapping`` (k,) int64, the
+        vertex of V behind each UV vertex; ``atlas_index`` (k,) int64, the atlas
+        page of each UV vertex (-1 for faces xatlas ignored); ``chart_count``,
+        ``atlas_count``, ``utilization`` (page 0) and ``utilization_per_atlas``,
+        ``texels_per_unit`` as xatlas reports them; ``atlas_width``,
+        ``atlas_height`` (texels); ``ignored_faces``, the number of faces xatlas
+        left out of every chart (degenerate ones): each gets its own UV
+        triangle, an isometric copy at the atlas's texel density placed at a
+        charted copy of one of its corners; ``seconds``, the time of
+        ``Atlas.generate`` measured in the child; ``wall_seconds``, the whole
+        call; ``notes``, list of str.
+
+    Raises
+    ------
+    InputError
+        Malformed arrays, or xatlas rejects the mesh.
+    ProcessingError
+        xatlas crashed (``"xatlas crashed (signal SIGSEGV)"``), timed out
+        (``"xatlas timed out after N s"``), failed, or returned output that does
+        not match the input faces.
+    """
+    V, F = _check_input(V, F, path)
+    t0 = time.perf_counter()
+    res = _run_worker(V, F, resolution, padding, timeout, path)
+    vmapping = res["vmapping"].astype(np.int64)
+    FUV = res["indices"].astype(np.int64).reshape(-1, 3)
+    width, height = int(res["width"]), int(res["height"])
+    pages = int(res["atlas_count"])
+    # the binding divides by the atlas size; a mesh without any chart has size 0 (NaN UVs)
+    UV = np.nan_to_num(res["uvs"].astype(np.float64).reshape(-1, 2), nan=0.0)
+    if FUV.shape != F.shape or not np.array_equal(vmapping[FUV], F):
+        raise ProcessingError("xatlas output faces do not match the input faces", path)
+    if width and height:
+        texel = UV * (width, height)
+        if texel.min() < -1e-3 or np.any(texel.max(axis=0) > (width + 1e-3, height + 1e-3)):
+            raise ProcessingError("xatlas UVs fall outside the atlas", path)
+    UV = np.clip(UV, 0.0, 1.0)  # float32 rounding only
+    atlas_index = res["atlas_index"].astype(np.int64)
+    charted = res["chart_index"] >= 0
+    ign = ~charted[FUV].all(axis=1)
+    notes = []
+    if ign.any():
+        tpu = float(res["texels_per_unit"])
+        scale = np.array([tpu / width, tpu / height]) if width and height else np.zeros(2)
+        UV, vmapping = _chart_ignored_faces(V, F, UV, FUV, vmapping, charted, ign, scale)
+        atlas_index = np.concatenate([atlas_index, np.full(3 * int(ign.sum()), -1)])
+        # drop UV vertices that only ignored faces used
+        used = np.zeros(len(UV), dtype=bool)
+        used[FUV.ravel()] = True
+        remap = np.cumsum(used) - 1
+        FUV, UV, vmapping, atlas_index = remap[FUV], UV[used], vmapping[used], atlas_index[used]
+        notes.append(f"xatlas ignored {int(ign.sum())} degenerate face(s); each got its own UV triangle")
+    if pages > 1:
+        notes.append(f"xatlas made {pages} atlas pages; each page's UVs fill [0,1]^2 and pages overlap "
+                     "(atlas_index gives the page)")
+    util = np.atleast_1d(res["utilization"]).astype(np.float64)
+    return {
+        "UV": UV, "FUV": FUV, "vmapping": vmapping, "atlas_index": atlas_index,
+        "chart_count": int(res["chart_count"]), "atlas_count": pages,
+        "utilization": float(util[0]) if len(util) else 0.0,
+        "utilization_per_atlas": [float(u) for u in util],
+        "texels_per_unit": float(res["texels_per_unit"]),
+        "atlas_width": width, "atlas_height": height,
+        "ignored_faces": int(ign.sum()),
+        "seconds": float(res["seconds"]), "wall_seconds": time.perf_counter() - t0,
+        "notes": notes,
+    }

@@ -1,0 +1,260 @@
+"""Metrics of a UV atlas (many charts): charts, mirrored charts, chart-relative flips, seams.
+
+Works for any atlas, uvtool's or xatlas's. A *chart* is a connected component
+of the UV mesh ``FUV``: two faces are in one chart iff they share a UV edge
+(two UV indices). Orientation is judged per chart against the surface, so that
+a texture showing mirrored on the surface is counted even where the file's face
+windings are inconsistent (see :func:`atlas_metrics`).
+"""
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import breadth_first_order, connected_components
+from scipy.spatial import cKDTree
+
+from ..operators.geometry import doublearea, signed_doublearea_2d
+from ..topology.edges import boundary_edges, directed_edges, unique_edges
+from .distortion import _num, _segments_intersect, _unit, distortion_metrics
+
+
+def _uv_edge_pairs(FUV):
+    """Pairs of faces sharing a UV edge, and whether the two run opposite ways.
+
+    Returns
+    -------
+    fa, fb : (p,) int64
+        Faces; an edge used by more than two faces gives a chain of pairs.
+    consistent : (p,) bool
+        True where the two half-edges run in opposite directions (the faces'
+        windings agree across the edge).
+    """
+    m = len(FUV)
+    H = directed_edges(FUV)
+    face = np.tile(np.arange(m, dtype=np.int64), 3)
+    keep = H[:, 0] != H[:, 1]  # repeated corners of degenerate faces are no edge
+    H, face = H[keep], face[keep]
+    lo, hi = H.min(axis=1), H.max(axis=1)
+    n = int(FUV.max()) + 1 if m else 1
+    order = np.argsort(lo * n + hi, kind="stable")
+    key = (lo * n + hi)[order]
+    same = np.flatnonzero(key[1:] == key[:-1])
+    a, b = order[same], order[same + 1]
+    fa, fb = face[a], face[b]
+    consistent = H[a, 0] == H[b, 1]
+    other = fa != fb  # a degenerate face can use one edge twice
+    return fa[other], fb[other], consistent[other]
+
+
+def _face_graph(m, fa, fb):
+    W = sp.coo_matrix((np.ones(len(fa)), (fa, fb)), shape=(m, m))
+    return (W + W.T).tocsr()
+
+
+def _labels_by_lowest_face(labels):
+    """Renumber components so that chart c is the one whose lowest face is the c-th lowest."""
+    _, first = np.unique(labels, return_index=True)
+    rank = np.empty(len(first), dtype=np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(len(first))
+    return rank[labels]
+
+
+def chart_labels(FUV):
+    """Chart of each face: connected components of faces sharing a UV edge.
+
+    Parameters
+    ----------
+    FUV : (m, 3) int64
+        Per-corner UV indices.
+
+    Returns
+    -------
+    (m,) int64
+        Chart ids 0..c-1, numbered in the order of each chart's lowest face id
+        (so face 0 is in chart 0), hence deterministic.
+    """
+    FUV = np.asarray(FUV, dtype=np.int64)
+    fa, fb, _ = _uv_edge_pairs(FUV)
+    _, labels = connected_components(_face_graph(len(FUV), fa, fb), directed=False)
+    return _labels_by_lowest_face(labels)
+
+
+def _chart_parity(m, labels, fa, fb, consistent):
+    """Parity (+1/-1) of each face relative to its chart's lowest face, over UV edges.
+
+    One BFS from a virtual root joined to every chart's lowest face gives a
+    spanning forest; the parity to the root (odd number of inconsistent tree
+    edges: -1) is then found by pointer jumping, O(m log depth) without a loop
+    over charts. Also returns the number of charts with no consistent
+    orientation (a pair whose parities contradict its edge).
+    """
+    nc = int(labels.max()) + 1 if m else 0
+    _, roots = np.unique(labels, return_index=True)
+    r = np.full(len(roots), m)
+    G = _face_graph(m + 1, np.concatenate([fa, r]), np.concatenate([fb, roots]))
+    _, pred = breadth_first_order(G, m, directed=False, return_predecessors=True)
+    # parity of each tree edge (pred[v], v), looked up among the face pairs
+    lo, hi = np.minimum(fa, fb), np.maximum(fa, fb)
+    key = lo * (m + 1) + hi
+    order = np.argsort(key, kind="stable")
+    key, flag = key[order], (~consistent[order]).astype(np.int8)
+    anc = pred[:m].astype(np.int64)
+    par = np.zeros(m + 1, dtype=np.int8)
+    tree = anc != m
+    v = np.flatnonzero(tree)
+    q = np.minimum(anc[v], v) * (m + 1) + np.maximum(anc[v], v)
+    par[v] = flag[np.searchsorted(key, q)]
+    anc = np.append(anc, m)
+    while np.any(anc != m):
+        par = par ^ par[anc]
+        anc = anc[anc]
+    p = 1 - 2 * par[:m].astype(np.int64)
+    bad = (p[fa] == p[fb]) != consistent
+    nonorientable = len(np.unique(labels[fa[bad]])) if bad.any() else 0
+    return p, nc, nonorientable
+
+
+def _seam_edges(F, FUV):
+    """Undirected 3D edges, and which of them are seams.
+
+    A seam is an edge whose incident faces do not all give its two endpoints the
+    same UV indices; an edge with one incident face (mesh boundary) is not.
+    """
+    E, he = unique_edges(F)
+    H, T = directed_edges(F), directed_edges(FUV)
+    swap = H[:, 0] > H[:, 1]  # UV index at the lower / higher vertex id
+    t_lo = np.where(swap, T[:, 1], T[:, 0])
+    t_hi = np.where(swap, T[:, 0], T[:, 1])
+    order = np.argsort(he, kind="stable")
+    e, t_lo, t_hi = he[order], t_lo[order], t_hi[order]
+    same = e[1:] == e[:-1]
+    differ = same & ((t_lo[1:] != t_lo[:-1]) | (t_hi[1:] != t_hi[:-1]))
+    seam = np.zeros(len(E), dtype=bool)
+    seam[e[1:][differ]] = True
+    return E, seam
+
+
+def _charts_with_self_overlap(UV, FUV, labels, nc):
+    """Number of charts whose own UV boundary has two crossing edges (edges sharing a vertex excluded).
+
+    Vectorized over charts: UV vertices are welded by (chart, coordinates), so
+    duplicated coordinates do not count as crossings and charts never share a
+    vertex; candidate pairs come from one k-d tree on edge midpoints scaled per
+    chart by the chart's longest boundary edge and lifted apart by chart along a
+    third axis, so only edges of the same chart that may meet are tested.
+    """
+    m = len(FUV)
+    lab3 = np.repeat(labels, 3)
+    t = FUV.ravel()
+    pair, inv = np.unique(lab3 * len(UV) + t, return_inverse=True)
+    plab, pt = pair // len(UV), pair % len(UV)
+    rows = np.column_stack([plab.astype(np.float64), UV[pt]])
+    _, weld = np.unique(rows, axis=0, return_inverse=True)
+    weld = weld.ravel()
+    Fw = weld[inv.ravel()].reshape(m, 3)
+    wlab = np.zeros(int(Fw.max()) + 1, dtype=np.int64)
+    wlab[Fw.ravel()] = lab3
+    wuv = np.zeros((len(wlab), 2))
+    wuv[Fw.ravel()] = UV[t]
+    E = boundary_edges(Fw)
+    if len(E) < 2:
+        return 0
+    P, Q = wuv[E[:, 0]], wuv[E[:, 1]]
+    c = wlab[E[:, 0]]
+    length = np.linalg.norm(Q - P, axis=1)
+    rmax = np.zeros(nc)
+    np.maximum.at(rmax, c, length)
+    rmax[rmax <= 0] = 1.0
+    mid = 0.5 * (P + Q) / rmax[c][:, None]
+    pts = np.column_stack([mid, 3.0 * c])  # charts 3 apart: beyond the search radius
+    pairs = cKDTree(pts).query_pairs(1 + 1e-9, output_type="ndarray")
+    if len(pairs) == 0:
+        return 0
+    i, j = pairs[:, 0], pairs[:, 1]
+    share = (E[i, 0] == E[j, 0]) | (E[i, 0] == E[j, 1]) | (E[i, 1] == E[j, 0]) | (E[i, 1] == E[j, 1])
+    i, j = i[~share], j[~share]
+    hit = _segments_intersect(P[i], Q[i], P[j], Q[j])
+    return int(len(np.unique(c[i[hit]])))
+
+
+def atlas_metrics(V, F, UV, FUV=None, degenerate_tol=1e-12):
+    """Chart-level metrics of a UV atlas, with all of :func:`distortion_metrics`, as a JSON-ready dict.
+
+    Orientation, per chart: the chart's faces are oriented consistently over
+    its UV edges, giving each face a parity ``p_f`` (+1 where it keeps its
+    file winding relative to the chart's lowest face, -1 where it is
+    reversed). The chart's reference orientation ``ref`` is the one of the two
+    that agrees with the file winding on the larger total 3D area. The signed UV
+    area of face f in that orientation is ``a_f = p_f * ref * A_uv(FUV[f])``
+    (``A_uv`` positive counter-clockwise). A chart is *mirrored* if
+    ``sum_chart a_f < 0`` (its texture shows mirrored on the surface); a face
+    is *flipped* if ``a_f`` has the sign opposite to its chart's sum. Both hold
+    whatever the consistency of the file's windings.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+    UV : (k, 2) float64
+    FUV : (m, 3) int64, optional
+        Per-corner UV indices, same corner order as F (defaults to F).
+    degenerate_tol : float
+        Faces with 3D area or ``|a_f|`` at most this times the largest are
+        neither flipped nor counted against (as in distortion_metrics).
+
+    Returns
+    -------
+    dict
+        ``charts`` (with any face of positive 3D area); ``mirrored_charts``; ``flipped`` (chart-relative, above);
+        ``flipped_file_winding`` (distortion_metrics' count: negative UV area
+        in the file's winding); ``nonorientable_charts`` (charts whose UV
+        edges admit no consistent orientation; their parities are a
+        best effort); ``seam_length`` (total 3D length of the edges whose
+        incident faces give its endpoints different UV indices, each edge once;
+        mesh boundary edges are not seams); ``seam_length_relative`` (over
+        sqrt of the total 3D area); ``uv_in_unit_square`` (every used UV within
+        1e-9 of [0, 1]^2); ``charts_with_self_overlap`` (charts whose own UV
+        boundary self-intersects); and every other key of
+        :func:`~uvtool.metrics.distortion.distortion_metrics`.
+    """
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64)
+    UV = np.asarray(UV, dtype=np.float64)
+    FUV = F if FUV is None else np.asarray(FUV, dtype=np.int64)
+    m = len(F)
+    out = distortion_metrics(V, F, UV, FUV, degenerate_tol=degenerate_tol)
+    out["flipped_file_winding"] = out.pop("flipped")
+
+    fa, fb, consistent = _uv_edge_pairs(FUV)
+    _, labels = connected_components(_face_graph(m, fa, fb), directed=False)
+    labels = _labels_by_lowest_face(labels)
+    p, nc, nonorientable = _chart_parity(m, labels, fa, fb, consistent)
+
+    # areas on a unit-size copy (any coordinate range), lengths scaled back
+    Vu, extent = _unit(V)
+    a3 = doublearea(Vu, F) / 2
+    agree = np.bincount(labels, weights=a3 * (p > 0), minlength=nc)
+    ref = np.where(agree >= np.bincount(labels, weights=a3, minlength=nc) - agree, 1, -1)
+    a = p * ref[labels] * signed_doublearea_2d(UV, FUV) / 2
+    total = np.bincount(labels, weights=a, minlength=nc)
+    valid = (a3 > degenerate_tol * a3.max(initial=0.0)) & (np.abs(a) > degenerate_tol * np.abs(a).max(initial=0.0))
+    flipped = valid & (a * total[labels] < 0)
+
+    E, seam = _seam_edges(F, FUV)
+    seam_unit = float(np.linalg.norm(Vu[E[seam, 0]] - Vu[E[seam, 1]], axis=1).sum())
+    area = float(a3.sum())
+    with np.errstate(over="ignore"):
+        seam_len = _num(seam_unit * extent)
+    used = UV[FUV.ravel()]
+    # faces of zero 3D area carry no texture: a chart made only of them is not counted
+    real = a3 > degenerate_tol * a3.max(initial=0.0)
+    out.update(
+        charts=int(len(np.unique(labels[real]))),
+        mirrored_charts=int(np.sum(total < 0)),
+        flipped=int(flipped.sum()),
+        nonorientable_charts=int(nonorientable),
+        seam_length=seam_len,
+        seam_length_relative=float(seam_unit / np.sqrt(area)) if area > 0 else None,
+        uv_in_unit_square=bool(used.size == 0 or (used.min() >= -1e-9 and used.max() <= 1 + 1e-9)),
+        charts_with_self_overlap=_charts_with_self_overlap(UV, FUV, labels, nc),
+    )
+    return out
