@@ -41,7 +41,11 @@ def _quiet_stderr():
 #: closed, sphere-like meshes with more fill CHOLMOD's supernodal code wins from ~40k
 #: (LDL 1.3x slower at 41k, 2.6x at 164k). cholespy ships the reference BLAS, which
 #: limits CHOLMOD. Size alone is a crude rule; callers that know better pass `backend`.
-AUTO_LDL_MAX = 20_000
+#: Lowered from 250k for atlases, whose charts of big closed meshes are curved: on spot
+#: subdivided twice (369k faces, charts of up to 185k LSCM unknowns) the segmentation took
+#: 34 s with 250k and 22 s with 20k; charts under 100k unknowns keep LDL (LSCM on
+#: mountain.obj, 51k unknowns: LDL 0.28 s, CHOLMOD 0.38 s).
+AUTO_LDL_MAX = 100_000
 
 
 class SPDSolver:
