@@ -19,6 +19,8 @@ demo: $(STAMP)
 	$(BIN)/python sample_meshes/generate.py --check
 	$(BIN)/uvtool unwrap sample_meshes/bumpy-disk.obj -o out/bumpy-disk-slim.obj --method slim --report out/bumpy-disk-slim.json
 	$(BIN)/uvtool unwrap sample_meshes/bumpy-disk.obj -o out/bumpy-disk-lscm.ply --method lscm --report out/bumpy-disk-lscm.json
+	$(BIN)/uvtool unwrap sample_meshes/torus.obj -o out/torus-atlas.obj --report out/torus-atlas.json
+	$(BIN)/uvtool unwrap sample_meshes/torus.obj -o out/torus-atlas.glb
 	$(BIN)/uvtool stats out/bumpy-disk-slim.obj
 	@echo "demo outputs written to out/"
 
@@ -28,6 +30,7 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/solvers.py
 	$(BIN)/python benchmarks/unwrap_disk.py
+	$(BIN)/python benchmarks/atlas.py
 
 clean:
 	rm -rf out .pytest_cache

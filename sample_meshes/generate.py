@@ -18,6 +18,7 @@ MESHES = {
     "planar-disk.obj": lambda: synthetic.planar_disk(rings=12),
     "cylinder-patch.obj": lambda: synthetic.cylinder_patch(40, 20),
     "cone-patch.obj": lambda: synthetic.cone_patch(40, 16),
+    "torus.obj": lambda: synthetic.torus(48, 20, noise=0.01),  # closed, genus 1: atlas mode
 }
 
 
