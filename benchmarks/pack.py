@@ -12,6 +12,7 @@ set (2000 star charts, 880k faces). Utilization = fraction of pixel centres insi
 triangles (`atlas_pixel_report`); the padding check must give 0 overlapping pixels.
 
     python benchmarks/pack.py [--resolution 2048] [--padding 4] [--xatlas] [--real-only]
+                              [--strategy grid|skyline]
 """
 
 import argparse
@@ -88,9 +89,9 @@ def xatlas_charts(path):
     return charts, (UV.astype(float), I, lab[I[:, 0]])
 
 
-def evaluate(charts, R, pad):
+def evaluate(charts, R, pad, strategy=None):
     t0 = time.perf_counter()
-    placed, info = pack_charts(charts, R, pad)
+    placed, info = pack_charts(charts, R, pad, _strategy=strategy)
     dt = time.perf_counter() - t0
     off = np.cumsum([0] + [len(p) for p in placed])
     F = np.concatenate([f + o for (_, f), o in zip(charts, off)])
@@ -140,12 +141,16 @@ def xatlas_utilization(V, F, R, pad):
     return atlas_pixel_report(UV, I, lab[I[:, 0]], R, pad)["utilization"]
 
 
-def real_table(R, pad, cache, with_xatlas):
-    print("| mesh | charts | faces | utilization | xatlas | time s | scales tried | overlapping px |")
-    print("|---|---|---|---|---|---|---|---|")
+def real_table(R, pad, cache, with_xatlas, strategy=None):
+    print("| mesh | charts | faces | utilization | xatlas | time s | scales tried | strategy | overlapping px |")
+    print("|---|---|---|---|---|---|---|---|---|")
     utils, wins, nx = [], 0, 0
     for name, charts, V, F in real_chart_sets(cache):
-        dt, info, rep = evaluate(charts, R, pad)
+        try:
+            dt, info, rep = evaluate(charts, R, pad, strategy)
+        except Exception as exc:  # e.g. a mesh whose charting left no chart: listed, not packed
+            print(f"<!-- {name}: {type(exc).__name__}: {exc} -->", flush=True)
+            continue
         xa = ""
         if with_xatlas:
             try:
@@ -155,7 +160,7 @@ def real_table(R, pad, cache, with_xatlas):
                 xa = type(exc).__name__
         utils.append(rep["utilization"])
         print(f"| {name} | {len(charts)} | {sum(len(f) for _, f in charts)} | {rep['utilization']:.3f} | {xa} | "
-              f"{dt:.2f} | {info['trials']} | {rep['overlapping_pixels']} |", flush=True)
+              f"{dt:.2f} | {info['trials']} | {info['strategy']} | {rep['overlapping_pixels']} |", flush=True)
     print(f"\nmedian utilization {np.median(utils):.3f} over {len(utils)} meshes"
           + (f"; at least xatlas's on {wins}/{nx}" if nx else "") + "\n")
 
@@ -166,13 +171,14 @@ def main():
     ap.add_argument("--padding", type=int, default=4)
     ap.add_argument("--xatlas", action="store_true", help="also measure xatlas's own atlas of each mesh")
     ap.add_argument("--real-only", action="store_true", help="only the table of uvtool's charts")
+    ap.add_argument("--strategy", choices=["grid", "skyline"], help="force a placement strategy (default: by chart count)")
     ap.add_argument("--cache", default="/tmp/uvtool-pack-charts", help="directory of the cached chart sets")
     args = ap.parse_args()
     R, pad = args.resolution, args.padding
     import pathlib
 
     print(f"resolution {R}, padding {pad}\n")
-    real_table(R, pad, pathlib.Path(args.cache), args.xatlas)
+    real_table(R, pad, pathlib.Path(args.cache), args.xatlas, args.strategy)
     if args.real_only:
         return
     sets = []
@@ -190,13 +196,13 @@ def main():
     sets.append(("round disk", [disk], ""))
     rng = np.random.default_rng(3)
     sets.append(("2000 stars", [star(rng, np.exp(rng.normal(0, 0.5)), 40, 6, 0.15) for _ in range(2000)], ""))
-    print("| chart set | charts | faces | utilization | xatlas own atlas | overlapping px | time s | scales tried |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| chart set | charts | faces | utilization | xatlas own atlas | overlapping px | time s | scales tried | strategy |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for name, charts, xa in sets:
-        dt, info, rep = evaluate(charts, R, pad)
+        dt, info, rep = evaluate(charts, R, pad, args.strategy)
         nf = sum(len(f) for _, f in charts)
         print(f"| {name} | {len(charts)} | {nf} | {rep['utilization']:.3f} | {xa} | {rep['overlapping_pixels']} | "
-              f"{dt:.2f} | {info['trials']} |", flush=True)
+              f"{dt:.2f} | {info['trials']} | {info['strategy']} |", flush=True)
 
 
 if __name__ == "__main__":

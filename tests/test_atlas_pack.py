@@ -4,10 +4,12 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
+from scipy import ndimage
 
+from uvtool.atlas import pack as pack_module
 from uvtool.atlas.pack import _Charts, pack_charts
 from uvtool.atlas.raster import atlas_pixel_report, center_coverage, conservative_pixels
-from uvtool.errors import ProcessingError
+from uvtool.errors import InputError, ProcessingError
 
 
 # ---------------------------------------------------------------- exact brute force (slow)
@@ -216,10 +218,15 @@ def _check_rigid(charts, placed, info, R):
         assert np.allclose(k * P @ Rm.T + info["translations"][c], Q, atol=1e-9)
 
 
+STRATEGIES = ["grid", "skyline"]
+
+
+@pytest.mark.parametrize("strategy", STRATEGIES)
 @pytest.mark.parametrize("R,pad,seed", [(256, 4, 0), (512, 2, 1), (1024, 3, 2), (300, 0, 3), (2048, 4, 4)])
-def test_pack_padding_bounds_rigidity(R, pad, seed):
+def test_pack_padding_bounds_rigidity(R, pad, seed, strategy):
     charts = _chart_set(seed)
-    placed, info = pack_charts(charts, resolution=R, padding=pad)
+    placed, info = pack_charts(charts, resolution=R, padding=pad, _strategy=strategy)
+    assert info["strategy"] == strategy
     rep = _report(charts, placed, R, pad)
     assert rep["overlapping_pixels"] == 0
     assert rep["out_of_bounds"] == 0
@@ -235,23 +242,65 @@ def test_pack_padding_bounds_rigidity(R, pad, seed):
     assert i.min() >= m and j.min() >= m and i.max() <= R - 1 - m and j.max() <= R - 1 - m
 
 
-def test_pack_footprint_contains_conservative_pixels():
-    """The boundary-only footprint of each chart covers all its triangles' pixels."""
+def _footprint_case():
+    """Charts for the footprint tests: a star, an L, a zero-size triangle, clockwise faces,
+    and a ring-like star of every other fan triangle (last)."""
     rng = np.random.default_rng(7)
     charts = [_polygon_chart(rng, 30, 1.0, 0.6, 0.3), _l_chart(1.3), (np.full((3, 2), 0.2), np.array([[0, 1, 2]]))]
     V = rng.random((40, 2))  # a chart with clockwise faces (not a disk): rasterized whole
     charts.append((V, np.arange(39).reshape(-1, 3)))
-    ch = _Charts(charts)
+    P, F = _polygon_chart(rng, 40, 1.0, 1.0, 0.5)  # a ring-like chart: the hole is not filled
+    charts.append((P, F[::2]))
+    return charts, _Charts(charts)
+
+
+def _covered(ch, charts, c, s, r, dims):
+    """Footprint-local (column, row) of the pixels chart c covers conservatively at scale s."""
+    q = ch.variants[0][1][ch.voff[c]:ch.voff[c + 1]] * s + (r + 0.5)
+    W, H = dims[c]
+    pix = conservative_pixels(q / 4096.0, charts[c][1], 4096)
+    i, j = pix % 4096, pix // 4096
+    assert i.max() < W - r and j.max() < H - r and i.min() >= r and j.min() >= r
+    return i, j
+
+
+def test_grid_footprint_contains_conservative_pixels():
+    """The boundary + winding footprint of each chart covers its dilated triangles' pixels."""
+    charts, ch = _footprint_case()
+    for s, r, g in [(37.0, 0, 1), (211.3, 2, 1), (90.0, 1, 2), (150.0, 2, 2), (64.0, 3, 2)]:
+        dims, runs = ch.footprints(s, r, 0, None, g)
+        for c in range(len(charts)):
+            W, H = dims[c]
+            assert W % g == 0 and H % g == 0
+            i, j = _covered(ch, charts, c, s, r, dims)
+            img = np.zeros((W, H), bool)
+            img[i, j] = True
+            want = np.zeros((W // g, H // g), bool)  # cells holding a dilated pixel
+            di, dj = np.nonzero(ndimage.binary_dilation(img, np.ones((2 * r + 1,) * 2)) if r else img)
+            want[di // g, dj // g] = True
+            cols, rows = runs[c]
+            got = np.zeros_like(want)
+            for x, y0, y1 in cols:
+                got[x, y0:y1 + 1] = True
+            got_rows = np.zeros_like(want)
+            for y, x0, x1 in rows:
+                got_rows[x0:x1 + 1, y] = True
+            assert np.array_equal(got, got_rows)
+            assert (got | ~want).all(), (s, r, g, c)
+            if c < 2:  # and tight for the simple shapes: no filled bounding box
+                assert got.sum() <= want.sum() + 2 * (W + H) // g
+        # the star of every other fan triangle: its notches stay free
+        assert got.sum() < 0.8 * got.shape[0] * got.shape[1]
+
+
+def test_skyline_profiles_contain_conservative_pixels():
+    """The boundary-only column/row profiles of each chart span all its triangles' pixels."""
+    charts, ch = _footprint_case()
     for s, r in [(37.0, 0), (211.3, 2), (90.0, 1)]:
         dims, cols, rows = ch.profiles(s, r)
-        Q, ext = ch.variants[0][1], ch.variants[0][2]
-        for c, (_, F) in enumerate(charts):
-            q = Q[ch.voff[c]:ch.voff[c + 1]] * s + (r + 0.5)
-            W, H = dims[c]
-            assert W >= 1 and H >= 1
-            pix = conservative_pixels(q / 4096.0, F, 4096)
-            i, j = pix % 4096, pix // 4096
-            assert i.max() < W - r and j.max() < H - r and i.min() >= r and j.min() >= r
+        assert np.array_equal(dims, ch.footprints(s, r)[0])  # one box for both strategies
+        for c in range(len(charts) - 1):  # the ring is no disk: its profile may miss pixels
+            i, j = _covered(ch, charts, c, s, r, dims)
             bot, top = cols[c][i, 0], cols[c][i, 1]
             lft, rgt = rows[c][j, 0], rows[c][j, 1]
             # dilated spans contain every covered pixel with r to spare
@@ -259,48 +308,76 @@ def test_pack_footprint_contains_conservative_pixels():
             assert (lft <= i - r).all() and (rgt >= i + r).all()
 
 
-def test_pack_single_chart_fills_square():
-    rng = np.random.default_rng(3)
+@pytest.mark.parametrize("strategy", STRATEGIES)
+def test_pack_single_chart_fills_square(strategy):
     n = 200
     t = np.linspace(0, 2 * np.pi, n, endpoint=False)
     disk = (np.r_[[[0, 0]], np.stack([np.cos(t), np.sin(t)], 1)] * 3.0, np.array([[0, 1 + i, 1 + (i + 1) % n] for i in range(n)]))
-    placed, info = pack_charts([disk], 1024, 4)
+    placed, info = pack_charts([disk], 1024, 4, _strategy=strategy)
     rep = _report([disk], placed, 1024, 4)
     assert rep["utilization"] > 0.74  # pi / 4 minus the margins
     # a long thin rectangle is turned to the diagonal of the square
     bar = (np.array([[0, 0], [10, 0], [10, 0.5], [0, 0.5]]), np.array([[0, 1, 2], [0, 2, 3]]))
-    placed, info = pack_charts([bar], 512, 2)
+    placed, info = pack_charts([bar], 512, 2, _strategy=strategy)
     assert info["texels_per_unit"] * 10 > 512  # longer than the side: diagonal placement
     assert _report([bar], placed, 512, 2)["out_of_bounds"] == 0
     _check_rigid([bar], placed, info, 512)
-    assert rng is not None
 
 
-def test_pack_texels_per_unit_and_too_big():
+@pytest.mark.parametrize("strategy", STRATEGIES)
+def test_pack_texels_per_unit_and_too_big(strategy):
     charts = _chart_set(5)
-    placed, info = pack_charts(charts, 512, 4)
+    placed, info = pack_charts(charts, 512, 4, _strategy=strategy)
     tpu = 0.7 * info["texels_per_unit"]
-    placed2, info2 = pack_charts(charts, 512, 4, texels_per_unit=tpu)
-    assert info2["texels_per_unit"] == tpu
+    placed2, info2 = pack_charts(charts, 512, 4, texels_per_unit=tpu, _strategy=strategy)
+    assert info2["texels_per_unit"] == tpu and info2["trials"] == 1
     _check_rigid(charts, placed2, info2, 512)
     assert _report(charts, placed2, 512, 4)["overlapping_pixels"] == 0
     with pytest.raises(ProcessingError, match="do not fit"):
-        pack_charts(charts, 512, 4, texels_per_unit=2.0 * info["texels_per_unit"])
+        pack_charts(charts, 512, 4, texels_per_unit=2.0 * info["texels_per_unit"], _strategy=strategy)
+    with pytest.raises(InputError, match="texels_per_unit"):
+        pack_charts(charts, 512, 4, texels_per_unit=-1.0, _strategy=strategy)
 
 
-def test_pack_deterministic_and_utilization():
+@pytest.mark.parametrize("strategy,least", [("grid", 0.65), ("skyline", 0.6)])
+def test_pack_deterministic_and_utilization(strategy, least):
     rng = np.random.default_rng(11)
     charts = [_polygon_chart(rng, 12, np.exp(rng.normal(0, 0.4)), rng.uniform(0.5, 1)) for _ in range(40)]
-    a, ia = pack_charts(charts, 1024, 4)
-    b, ib = pack_charts(charts, 1024, 4)
+    a, ia = pack_charts(charts, 1024, 4, _strategy=strategy)
+    b, ib = pack_charts(charts, 1024, 4, _strategy=strategy)
     assert all(np.array_equal(x, y) for x, y in zip(a, b))
     assert ia["texels_per_unit"] == ib["texels_per_unit"]
     rep = _report(charts, a, 1024, 4)
     assert rep["overlapping_pixels"] == 0
-    assert rep["utilization"] > 0.6  # convex-ish charts pack well (about 0.7)
+    assert rep["utilization"] > least  # convex-ish charts pack well (about 0.7)
 
 
-def test_pack_too_many_charts_raise():
+def test_pack_grid_beats_skyline():
+    """The occupancy grid fills holes the skyline leaves: a clearly higher scale."""
+    rng = np.random.default_rng(11)
+    charts = [_polygon_chart(rng, 12, np.exp(rng.normal(0, 0.4)), rng.uniform(0.5, 1)) for _ in range(40)]
+    charts += [_l_chart(np.exp(rng.normal(0, 0.3)), *rng.uniform(0.2, 0.5, 2)) for _ in range(10)]
+    ug = pack_charts(charts, 1024, 4, _strategy="grid")[1]["utilization"]
+    us = pack_charts(charts, 1024, 4, _strategy="skyline")[1]["utilization"]
+    assert ug > us + 0.01, (ug, us)
+
+
+def test_pack_strategy_by_chart_count(monkeypatch):
+    tri = (np.array([[0.0, 0], [1, 0], [0, 1]]), np.array([[0, 1, 2]]))
+    n = pack_module.GRID_MAX_CHARTS
+    assert 16 <= n <= 256
+    assert pack_charts([tri] * 3, 256, 2)[1]["strategy"] == "grid"
+    monkeypatch.setattr(pack_module, "GRID_MAX_CHARTS", 3)
+    assert pack_charts([tri] * 3, 256, 2)[1]["strategy"] == "grid"
+    placed, info = pack_charts([tri] * 4, 256, 2)
+    assert info["strategy"] == "skyline"
+    assert _report([tri] * 4, placed, 256, 2)["overlapping_pixels"] == 0
+    with pytest.raises(InputError, match="strategy"):
+        pack_charts([tri], 256, 2, _strategy="tetris")
+
+
+@pytest.mark.parametrize("strategy", STRATEGIES)
+def test_pack_too_many_charts_raise(strategy):
     tri = (np.array([[0.0, 0], [1, 0], [0, 1]]), np.array([[0, 1, 2]]))
     with pytest.raises(ProcessingError):
-        pack_charts([tri] * 200, resolution=32, padding=4)
+        pack_charts([tri] * 200, resolution=32, padding=4, _strategy=strategy)

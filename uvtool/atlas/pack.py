@@ -11,23 +11,37 @@ How
 ---
 1. Every chart is turned to its minimum-area bounding rectangle (rotating calipers over the
    convex hull; a single chart instead to the angle of smallest bounding square).
-2. At a trial scale ``s`` every chart gets a pixel footprint: the pixels its boundary
-   segments touch (split into short pieces, conservative test grown by 1e-6 pixel), plus
-   the pixels of its zero-area or clockwise triangles. For a chart whose triangles are
-   counter-clockwise, every covered pixel lies, in its column and row, between touched
-   ones (the winding number of the boundary is constant between them), so the per-column
-   lowest/highest and per-row leftmost/rightmost touched pixels bound the coverage. These
-   profiles are dilated by ``r = ceil(padding / 2)`` pixels: two disjoint dilated footprints
-   are more than ``2r >= padding`` pixels apart. The cost scales with the boundary length,
-   not the face count.
-3. Charts, largest area first, are dropped onto a skyline ("tetris"): for each orientation
-   (4 turns by 90 degrees; 8 orientations for charts above 0.1% of the atlas) and each
-   column offset ``x`` (a coarse stride, then refined) the lowest ``y`` with
-   ``y + bottom[c] >= skyline[x + c]``; the placement with the lowest resulting top plus
-   mean empty height under the chart wins, and the skyline is raised to the chart's top
-   profile. Integer offsets keep every footprint exact.
-4. The scale is searched: pack into the full width, compare the used height with ``R``,
-   rescale (height grows like ``s^2``), then bisect; the largest scale that fits is kept.
+2. Two placement strategies share everything else (footprint pieces, orientations, scale
+   search, final transform); the chart count picks one (`GRID_MAX_CHARTS`):
+
+   - ``"grid"`` (at most `GRID_MAX_CHARTS` charts; tighter, slower). At a trial scale ``s``
+     every chart gets a footprint on cells of ``g x g`` pixels (``g = 2`` from resolution
+     1024 on, else 1): the cells its boundary segments touch (split into short pieces,
+     conservative test grown by 1e-6), the cells of its zero-area or clockwise triangles,
+     and the cells whose centre has a nonzero winding number of the boundary (a cell the
+     boundary does not touch is wholly inside or outside), dilated by ``ceil(r / g)`` cells
+     with ``r = ceil(padding / 2)``: two disjoint footprints are more than
+     ``2r >= padding`` pixels apart. Charts, largest area first, are placed on an occupancy
+     grid at the lowest top over their orientations (4 turns by 90 degrees; 8 for charts
+     above 0.1% of the atlas, also turned by 45 degrees) and column offsets (a stride, then
+     refined), each at the lowest free row offset, holes under earlier charts included:
+     per column the next occupied and next free rows are tabulated, and every candidate
+     climbs from row 0 past the occupied cells its runs meet (every 4th column first, a
+     lower bound, then all). A skyline drop gives a feasible top first; candidates that
+     cannot beat the best top are given up.
+   - ``"skyline"`` (more charts; the cost grows about linearly with the chart count). The
+     footprint is kept as per-column lowest/highest and per-row leftmost/rightmost touched
+     pixels, dilated by ``r``: for a chart whose triangles are counter-clockwise every
+     covered pixel lies, in its column and row, between touched ones. Charts, largest area
+     first, are dropped onto a skyline ("tetris") over the same orientations and column
+     offsets (a coarse stride, then refined): the lowest ``y`` with
+     ``y + bottom[c] >= skyline[x + c]``; the lowest resulting top plus mean empty height
+     under the chart wins, and the skyline is raised to the chart's top profile.
+
+   Integer (cell) offsets keep every footprint exact.
+3. The scale is searched: start where the charts cover a fixed share of the atlas, rescale
+   by the used height (on failure: the height needed, or the footprint area fraction
+   placed), then bisect until a fit and a failure are within a tolerance (`_SEARCH`).
 """
 
 import math
@@ -41,10 +55,17 @@ from .raster import _sat_pixels
 
 #: grow of the footprint's pixel test, in pixels: absorbs the rounding of the final transform
 _EPS = 1e-6
-#: boundary segments are split into pieces at most this long (pixels) before the pixel test
+#: boundary segments are split into pieces at most this long (pixels or cells) before the
+#: pixel test
 _PIECE = 4.0
-#: sentinel for empty profile entries
+#: sentinel for empty skyline profile entries
 _BIG = 1 << 40
+#: the grid strategy packs at most this many charts; more go to the skyline. Measured on the
+#: shared meshes at 2048 px, padding 4: the grid takes 0.4-1.6 s up to 45 charts (about 7-10%
+#: more utilization) but 3-15 s from 74 charts on, where the skyline takes under 1-3 s
+GRID_MAX_CHARTS = 50
+#: per strategy: (atlas share filled at the first scale, trials, stop ratio fail / fit)
+_SEARCH = {"grid": (0.72, 8, 1.01), "skyline": (0.8, 12, 1.003)}
 
 
 def _validate(charts):
@@ -201,6 +222,39 @@ class _Charts:
             hi[nonempty] = np.maximum.reduceat(Q, voff[nonempty], axis=0)
         return angle, Q - lo[vchart], hi - lo
 
+    def dims(self, s, r, v=0, g=1):
+        """Footprint width and height ``(W, H)`` in pixels, margins of `r` included, rounded
+        up to multiples of the cell size `g`."""
+        W = np.floor(self.variants[v][2] * s + r + 0.5 + _EPS) + r + 1
+        return (g * np.ceil(W / g)).astype(np.int64)
+
+    def _pieces(self, q, sel=None):
+        """Boundary pieces and full triangles of the charts `sel`, at coordinates `q` (N, 2).
+
+        Each boundary segment is split into pieces at most `_PIECE` long, as zero-area
+        triangles.
+
+        Returns
+        -------
+        X : (t, 3, 2) float64 -- triangles to rasterize conservatively
+        owner : (t,) int64 -- chart of each
+        A, B : (s, 2) float64 -- end points of the selected boundary segments
+        seg_chart : (s,) int64
+        """
+        ks = slice(None) if sel is None else sel[self.seg_chart]
+        kt = slice(None) if sel is None else sel[self.tri_chart]
+        seg, seg_chart = self.seg[ks], self.seg_chart[ks]
+        A, B = q[seg[:, 0]], q[seg[:, 1]]
+        npc = np.maximum(np.ceil(np.abs(B - A).max(axis=1, initial=0) / _PIECE), 1).astype(np.int64)
+        sid = np.repeat(np.arange(len(A)), npc)
+        k = np.arange(len(sid)) - np.repeat(np.cumsum(npc) - npc, npc)
+        D = B[sid] - A[sid]
+        P0 = A[sid] + D * (k / npc[sid])[:, None]
+        P1 = A[sid] + D * ((k + 1) / npc[sid])[:, None]
+        X = np.concatenate([np.stack([P0, P1, P1], axis=1), q[self.tri[kt]]])
+        owner = np.r_[seg_chart[sid], self.tri_chart[kt]]
+        return X, owner, A, B, seg_chart
+
     def profiles(self, s, r, v=0):
         """Dilated footprint profiles of every chart at scale `s` (pixels per unit).
 
@@ -213,21 +267,9 @@ class _Charts:
             rightmost footprint column (``+-_BIG`` where empty).
         """
         n = self.n
-        _, Q, ext = self.variants[v]
-        q = Q * s + (r + 0.5)  # footprint-local pixel coordinates, first pixel r
-        dims = (np.floor(ext * s + r + 0.5 + _EPS) + r + 1).astype(np.int64)
-        # boundary segments in pieces of at most _PIECE pixels, as zero-area triangles
-        A, B = q[self.seg[:, 0]], q[self.seg[:, 1]]
-        npc = np.maximum(np.ceil(np.abs(B - A).max(axis=1) / _PIECE), 1).astype(np.int64)
-        sid = np.repeat(np.arange(len(A)), npc)
-        k = np.arange(len(sid)) - np.repeat(np.cumsum(npc) - npc, npc)
-        f0 = (k / npc[sid])[:, None]
-        f1 = ((k + 1) / npc[sid])[:, None]
-        D = B[sid] - A[sid]
-        P0 = A[sid] + D * f0
-        P1 = A[sid] + D * f1
-        X = np.concatenate([np.stack([P0, P1, P1], axis=1), q[self.tri]])
-        owner = np.r_[self.seg_chart[sid], self.tri_chart]
+        q = self.variants[v][1] * s + (r + 0.5)  # footprint-local pixel coordinates, first pixel r
+        dims = self.dims(s, r, v)
+        X, owner = self._pieces(q)[:2]
         ncol = np.r_[0, np.cumsum(dims[:, 0])]
         nrow = np.r_[0, np.cumsum(dims[:, 1])]
         cbot = np.full(ncol[-1], _BIG)
@@ -253,6 +295,77 @@ class _Charts:
         cols = [CP[ncol[c]:ncol[c + 1]] for c in range(n)]  # views
         rows = [RP[nrow[c]:nrow[c + 1]] for c in range(n)]
         return dims, cols, rows
+
+    def footprints(self, s, r, v=0, which=None, g=1):
+        """Dilated footprints of charts `which` at scale `s` (pixels per unit), as cell runs.
+
+        On cells of ``g x g`` pixels (the footprint's corner at a cell corner), the
+        footprint of a chart is: the cells its boundary pieces touch (conservative test),
+        the cells of its zero-area or clockwise triangles, and the cells whose centre has a
+        nonzero winding number of the boundary; then dilated by ``ceil(r / g)`` cells and
+        clipped to the box. It contains every cell holding a pixel within Chebyshev distance
+        `r` of a pixel the chart covers conservatively (chart pixels start at ``r``).
+
+        Parameters
+        ----------
+        s : float
+        r : int
+        v : int
+            Orientation variant (`VARIANTS`).
+        which : (k,) int64 or None
+            Charts to rasterize (None: all).
+        g : int
+            Cell size in pixels.
+
+        Returns
+        -------
+        dims : (n, 2) int64
+            ``(W, H)`` in pixels of every chart (`dims`).
+        runs : dict
+            ``c -> (cols, rows)``: ``cols`` (a, 3) int64 rows ``(i, j0, j1)``, the vertical
+            cell runs of cell column ``i`` (sorted by column); ``rows`` (b, 3) int64 rows
+            ``(j, i0, i1)``, the horizontal runs of cell row ``j``.
+        """
+        n = self.n
+        q = (self.variants[v][1] * s + (r + 0.5)) / g  # footprint-local cell coordinates
+        dims = self.dims(s, r, v, g)
+        sel = np.ones(n, bool) if which is None else np.zeros(n, bool)
+        if which is not None:
+            sel[which] = True
+        W, H = dims[:, 0] // g, dims[:, 1] // g
+        st = W + 1  # one empty column closes every row, one empty row above and below
+        base = np.r_[0, np.cumsum(np.where(sel, (H + 2) * st, 0))]
+        canvas = np.zeros(int(base[-1]), dtype=bool)
+        X, owner, A, B, seg_chart = self._pieces(q, sel)
+        for t, i, j in _sat_pixels(X, None, eps=_EPS):
+            c = owner[t]
+            canvas[base[c] + (j + 1) * st[c] + i] = True
+        # winding number at cell centres, by the signed crossings of the centre rows: each
+        # row of a block sums to zero (closed chains), so one cumulative sum serves all blocks
+        lo, hi = np.minimum(A[:, 1], B[:, 1]), np.maximum(A[:, 1], B[:, 1])
+        j0 = np.ceil(lo - 0.5).astype(np.int64)  # rows with lo <= j + 0.5 < hi
+        cnt = np.maximum(np.ceil(hi - 0.5).astype(np.int64) - j0, 0)
+        sid = np.repeat(np.arange(len(A)), cnt)
+        if len(sid):
+            jj = j0[sid] + np.arange(len(sid)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+            a, bb = A[sid], B[sid]
+            xc = a[:, 0] + (jj + 0.5 - a[:, 1]) * (bb[:, 0] - a[:, 0]) / (bb[:, 1] - a[:, 1])
+            c = seg_chart[sid]
+            i0 = np.clip(np.floor(xc + 0.5), 0, W[c]).astype(np.int64)  # first centre right of it
+            delta = np.zeros(len(canvas), dtype=np.int32)
+            np.add.at(delta, base[c] + (jj + 1) * st[c] + i0, np.where(bb[:, 1] > a[:, 1], -1, 1).astype(np.int32))
+            canvas |= np.cumsum(delta, dtype=np.int32) != 0
+        d = -(-r // g)
+        runs = {}
+        for c in np.flatnonzero(sel):
+            Bm = canvas[base[c]:base[c + 1]].reshape(H[c] + 2, st[c])
+            if d > 0:
+                Bm = ndimage.maximum_filter1d(Bm.view(np.uint8), 2 * d + 1, axis=0, mode="constant")
+                Bm = ndimage.maximum_filter1d(Bm, 2 * d + 1, axis=1, mode="constant").view(bool)
+                Bm[0] = Bm[-1] = False  # clip to the box
+                Bm[:, -1] = False
+            runs[c] = _runs(Bm)
+        return dims, runs
 
 
 def _rotated_profile(k, W, H, col, row):
@@ -367,7 +480,251 @@ def _skyline(order, profs, R):
     return int(sky[:R].max()), place
 
 
-def pack_charts(charts, resolution=2048, padding=4, texels_per_unit=None):
+def _runs(Bm, p=1):
+    """Vertical and horizontal runs of a block image ``(H + 2p, W + 1)`` (rows, columns)."""
+    T = Bm.T
+    s = np.nonzero(T[:, 1:] & ~T[:, :-1])  # run starts: (column, row index - 1)
+    e = np.nonzero(T[:, :-1] & ~T[:, 1:])
+    cols = np.stack([s[0], s[1] + 1 - p, e[1] - p], axis=1)
+    S = Bm.copy()
+    S[:, 1:] &= ~Bm[:, :-1]
+    E = Bm.copy()
+    E[:, :-1] &= ~Bm[:, 1:]
+    s, e = np.nonzero(S), np.nonzero(E)
+    rows = np.stack([s[0] - p, s[1], e[1]], axis=1)
+    return cols.astype(np.int64), rows.astype(np.int64)
+
+
+def _turned_runs(k, W, H, cols, rows):
+    """Vertical runs ``(i, j0, j1)``, width and height of a footprint turned by k * 90 degrees.
+
+    Rotation k maps pixel (i, j) of a ``W x H`` footprint to: k=1 ``(H-1-j, i)``,
+    k=2 ``(W-1-i, H-1-j)``, k=3 ``(j, W-1-i)`` (counter-clockwise turns).
+    """
+    if k == 0:
+        return cols, W, H
+    if k == 1:
+        out = np.stack([H - 1 - rows[:, 0], rows[:, 1], rows[:, 2]], 1)[::-1]
+        return out, H, W
+    if k == 2:
+        return np.stack([W - 1 - cols[:, 0], H - 1 - cols[:, 2], H - 1 - cols[:, 1]], 1)[::-1], W, H
+    return np.stack([rows[:, 0], W - 1 - rows[:, 2], W - 1 - rows[:, 1]], 1), H, W
+
+
+#: the first climb of the placement search uses the runs of every _SUB-th column
+_SUB = 4
+#: cell size (pixels) of the placement search at resolutions >= 1024
+_CELL = 2
+#: "no free row" in the next-free table
+_NONE = 1 << 29
+
+
+class _Atlas:
+    """Occupancy of the ``R x R`` atlas with, per column, the next occupied / free row.
+
+    ``occ[i, j]``: pixel (column i, row j) is taken by a dilated footprint. ``nocc[i, j]``
+    (``j <= R``): the lowest occupied row ``>= j`` (``R`` for none: the border);
+    ``nfree[i, j]``: the lowest free row ``>= j`` (``_NONE`` for none).
+    """
+
+    def __init__(self, R):
+        self.R = R
+        self.occ = np.zeros((R, R), dtype=bool)
+        self.nocc = np.full((R, R + 1), R, dtype=np.int32)
+        self.nfree = np.tile(np.arange(R + 1, dtype=np.int32), (R, 1))
+        self.nfree[:, R] = _NONE
+        self.sky = np.zeros(R, dtype=np.int64)  # first row above every occupied pixel
+        self.top = 0
+
+    def lowest(self, runs, xs):
+        """Lowest free row offset of footprints at column offsets (exact, holes included).
+
+        Only candidates that can still reach the lowest top are followed (branch and
+        bound): a skyline drop gives a feasible top first, and a candidate whose top
+        exceeds the best one found is given up.
+
+        Parameters
+        ----------
+        runs : list of ((a_o, 3) int64, h_o)
+            Vertical runs of each footprint (sorted by column) and its height.
+        xs : list of (b_o,) int64
+            Column offsets tried for footprint o (the footprint fits the width there).
+
+        Returns
+        -------
+        y : (sum b_o,) int64
+            Lowest row offset at which no run meets an occupied pixel and the footprint stays
+            below row ``R``, for the candidates whose top ``y + h_o`` is the lowest one;
+            ``_NONE`` for the others.
+        """
+        R = self.R
+        L = R + 1
+        cand_h, pc, qc, rb, rt, sub = [], [], [], [], [], []
+        n0 = 0
+        for (ru, h), x in zip(runs, xs):
+            a, b = len(ru), len(x)
+            cand_h.append(np.full(b, h))
+            pc.append(n0 + np.repeat(np.arange(b), a))
+            qc.append(np.repeat(x, a) + np.tile(ru[:, 0], b))
+            rb.append(np.tile(ru[:, 1], b))
+            rt.append(np.tile(ru[:, 2], b))
+            cs = ru[:, 0]
+            sub.append(np.tile((cs % _SUB == 0) | (cs == cs[-1]), b))
+            n0 += b
+        h = np.concatenate(cand_h)
+        pc, qc, rb, rt, sub = (np.concatenate(z) for z in (pc, qc, rb, rt, sub))
+        # skyline drop: above every occupied pixel of the columns (always free)
+        ysky = np.zeros(n0, dtype=np.int64)
+        np.maximum.at(ysky, pc, self.sky[qc] - rb)
+        fits = ysky + h <= R
+        bound = int((ysky + h)[fits].min()) if fits.any() else R
+        qc = qc * L
+        y = np.zeros(n0, dtype=np.int64)
+        dead = h > bound
+        # first the runs of every _SUB-th column (a lower bound on y), then all of them
+        for phase in (0, 1):
+            keep = ~dead[pc] & (sub if phase == 0 else True)
+            y, dead, bound = self._climb(y, dead, bound, h, pc[keep], qc[keep], rb[keep], rt[keep], exact=phase == 1)
+        y = np.where(dead, ysky, y)  # given up: the drop (feasible) when it fits
+        return np.where(y + h <= R, y, _NONE)
+
+    def _climb(self, y, dead, bound, h, pc, qc, rb, rt, exact):
+        """Raise candidate offsets `y` until their runs (pairs pc, qc, rb, rt) meet nothing.
+
+        Candidates whose top ``y + h`` passes `bound` die; with `exact` (all runs given),
+        settled candidates lower the bound.
+        """
+        R = self.R
+        n0 = len(y)
+        nocc, nfree = self.nocc.reshape(-1), self.nfree.reshape(-1)
+        while len(pc):
+            yp = y[pc]
+            o = nocc[qc + yp + rb]
+            bad = o <= yp + rt
+            pcb = pc[bad]
+            moved = np.zeros(n0, dtype=bool)
+            moved[pcb] = True
+            if exact:  # settled candidates (all runs free) are feasible tops
+                done = np.zeros(n0, dtype=bool)
+                done[pc] = True
+                done &= ~moved & ~dead
+                if done.any():
+                    bound = min(bound, int((y + h)[done].min()))
+            if not bad.any():
+                break
+            # a run meets row o: it must start at a free row above o, in a free stretch at
+            # least as long as the run (a few stretches are skipped at once)
+            qb, rbb = qc[bad], rb[bad]
+            ln = rt[bad] - rbb
+            j = nfree[qb + o[bad]]
+            for _ in range(3):
+                short = j < R
+                short[short] = nocc[qb[short] + j[short]] - j[short] <= ln[short]
+                if not short.any():
+                    break
+                j[short] = nfree[qb[short] + nocc[qb[short] + j[short]]]
+            newy = y.copy()
+            np.maximum.at(newy, pcb, j - rbb)
+            dead = dead | (newy + h > bound)
+            y = np.where(dead, 0, newy)
+            keep = (moved & ~dead)[pc]
+            pc, qc, rb, rt = pc[keep], qc[keep], rb[keep], rt[keep]
+        return y, dead, bound
+
+    def put(self, ru, x, y, h):
+        """Occupy vertical runs `ru` at offset (x, y); update the next-row tables below y + h."""
+        R = self.R
+        ln = ru[:, 2] - ru[:, 1] + 1
+        k = np.arange(ln.sum()) - np.repeat(np.cumsum(ln) - ln, ln)
+        self.occ.reshape(-1)[np.repeat((x + ru[:, 0]) * R + y + ru[:, 1], ln) + k] = True
+        w = int(ru[:, 0].max()) + 1
+        T = y + h
+        sub = self.occ[x:x + w, :T]
+        ar = np.arange(T, dtype=np.int32)
+        for tab, val in ((self.nocc, np.where(sub, ar, R)), (self.nfree, np.where(sub, _NONE, ar))):
+            val = np.concatenate([val, tab[x:x + w, T:T + 1]], axis=1)
+            tab[x:x + w, :T] = np.minimum.accumulate(val[:, ::-1], axis=1)[:, :0:-1]
+        np.maximum.at(self.sky, x + ru[:, 0], y + ru[:, 2] + 1)
+        self.top = max(self.top, T)
+
+
+def _place(order, fps, R, g=1):
+    """Place footprints, in `order`, each at its lowest top over orientations and offsets.
+
+    The search runs on cells of ``g x g`` pixels: a footprint covers the cells its pixels
+    touch, at offsets that are multiples of `g`, so disjoint cells mean disjoint pixels.
+
+    Parameters
+    ----------
+    order : (n,) int64
+        Charts in placement order.
+    fps : list of (dims, runs)
+        Footprints (`_Charts.footprints`) of every orientation variant (runs only for the
+        charts tried in that variant).
+    R : int
+    g : int
+        Cell size in pixels.
+
+    Returns
+    -------
+    height : int or float
+        Rows used (``<= R``: all placed); when a chart finds no room, ``R / f`` with ``f``
+        the fraction of the footprint area placed (``inf`` if none).
+    place : (n, 4) int64
+        Column offset, row offset, turn k (by k * 90 degrees) and variant of each chart.
+    """
+    Rc = R // g
+    atlas = _Atlas(Rc)
+    place = np.zeros((len(order), 4), dtype=np.int64)
+    dims0 = fps[0][0]
+    total = float((dims0[:, 0] * dims0[:, 1]).sum())
+    done = 0.0
+    for c in order:
+        opts = []  # (k, v, cell runs, w, h) of each orientation that fits the square
+        for v, (dims, runs) in enumerate(fps):
+            if c not in runs:
+                continue
+            W, H = int(dims[c, 0]), int(dims[c, 1])
+            cols, rows = runs[c]
+            for k in range(4):
+                ru, w, h = _turned_runs(k, W // g, H // g, cols, rows)
+                if w <= Rc and h <= Rc and len(ru):
+                    opts.append((k, v, ru, w, h))
+        if not opts:
+            return (R / (done / total) if done > 0 else math.inf), place
+        # coarse scan of the offsets, then every offset around the coarse winner
+        sts = [max(1, o[3] // _STRIDE) for o in opts]
+        xs = [np.arange(0, Rc - o[3] + 1, s_) for o, s_ in zip(opts, sts)]
+        y = atlas.lowest([(o[2], o[4]) for o in opts], xs)
+        best = _best(y, opts, xs)
+        if best is None:
+            return (R / (done / total) if done > 0 else math.inf), place
+        i, x, yy = best
+        if sts[i] > 1:
+            o = opts[i]
+            xr = [np.arange(max(0, x - sts[i] + 1), min(Rc - o[3], x + sts[i] - 1) + 1)]
+            _, x, yy = _best(atlas.lowest([(o[2], o[4])], xr), [o], xr)
+        k, v, ru, w, h = opts[i]
+        atlas.put(ru, x, yy, h)
+        place[c] = (g * x, g * yy, k, v)
+        done += float(dims0[c, 0] * dims0[c, 1])
+    return g * atlas.top, place
+
+
+def _best(y, opts, xs):
+    """(orientation, x, y) of the lowest top among candidates (ties: lower x, first orientation)."""
+    oi = np.concatenate([np.full(len(x), i) for i, x in enumerate(xs)])
+    xx = np.concatenate(xs)
+    hh = np.array([o[4] for o in opts])[oi]
+    ok = y < _NONE
+    if not ok.any():
+        return None
+    top = np.where(ok, y + hh, _NONE)
+    j = np.lexsort((oi, xx, top))[0]
+    return int(oi[j]), int(xx[j]), int(y[j])
+
+
+def pack_charts(charts, resolution=2048, padding=4, texels_per_unit=None, *, _strategy=None):
     """Pack charts into ``[0, 1]^2`` by rotations, translations and one common scale.
 
     Parameters
@@ -384,6 +741,9 @@ def pack_charts(charts, resolution=2048, padding=4, texels_per_unit=None):
         pixels from the border.
     texels_per_unit : float or None
         Fixed scale (pixels per 3D unit). None: the largest scale found that fits.
+    _strategy : {"grid", "skyline"} or None
+        Private (tests, benchmarks): force a placement strategy. None: ``"grid"`` for at
+        most `GRID_MAX_CHARTS` charts, else ``"skyline"``.
 
     Returns
     -------
@@ -395,7 +755,8 @@ def pack_charts(charts, resolution=2048, padding=4, texels_per_unit=None):
         covered by the charts' triangles (pixel-centre utilization:
         `uvtool.atlas.raster.atlas_pixel_report`); ``rotations`` (n,) float64 angle of each
         chart's rotation in radians; ``translations`` (n, 2) float64; ``atlas_height_used``
-        (int): footprint rows used, at most ``R``; ``trials`` (int): scales tried.
+        (int): footprint rows used, at most ``R``; ``trials`` (int): scales tried;
+        ``strategy`` (str): ``"grid"`` or ``"skyline"``, the placement used.
 
     Raises
     ------
@@ -420,11 +781,21 @@ def pack_charts(charts, resolution=2048, padding=4, texels_per_unit=None):
     r = (pad + 1) // 2
     ch = _Charts(charts)
     order = np.argsort(-ch.area, kind="stable")  # largest first
+    strategy = _strategy or ("grid" if ch.n <= GRID_MAX_CHARTS else "skyline")
+    if strategy not in _SEARCH:
+        raise InputError(f"pack_charts: unknown strategy {strategy!r}")
+    g = _CELL if R >= 1024 else 1
 
     def attempt(s):
-        profs = [ch.profiles(s, r, v) for v in range(len(ch.variants))]
-        height, place = _skyline(order, profs, R)
-        return height, (s, [p[0] for p in profs], place)
+        if strategy == "skyline":
+            profs = [ch.profiles(s, r, v) for v in range(len(ch.variants))]
+            height, place = _skyline(order, profs, R)
+            return height, (s, [p[0] for p in profs], place)
+        dims0 = ch.dims(s, r, 0, g)
+        big = np.flatnonzero(dims0[:, 0] * dims0[:, 1] > _TURN_AREA * R * R)
+        fps = [ch.footprints(s, r, 0, None, g)] + [ch.footprints(s, r, v, big, g) for v in range(1, len(ch.variants))]
+        height, place = _place(order, fps, R, g)
+        return height, (s, [f[0] for f in fps], place)
 
     trials = 0
     if texels_per_unit is not None:
@@ -441,13 +812,22 @@ def pack_charts(charts, resolution=2048, padding=4, texels_per_unit=None):
             )
         best_h = height
     else:
-        best, best_h, trials = _search_scale(attempt, ch, R, r)
+        best, best_h, trials = _search_scale(attempt, ch, R, r, *_SEARCH[strategy])
     s, dims, place = best
-    return _finish(ch, s, r, R, dims, place, best_h, trials)
+    placed, info = _finish(ch, s, r, R, dims, place, best_h, trials)
+    info["strategy"] = strategy
+    return placed, info
 
 
-def _search_scale(attempt, ch, R, r, max_trials=12):
-    """Largest scale found whose packing fits: rescale by sqrt(R / height), then bisect."""
+def _search_scale(attempt, ch, R, r, fill, max_trials, tol):
+    """Largest scale found whose packing fits: rescale by the height model, then bisect.
+
+    The first scale fills the share `fill` of the atlas with chart area; a fit grows the
+    scale by ``sqrt(R / height)`` (1% to 10%), a failure shrinks it by ``sqrt(R / height)``
+    (1% to 20%; `attempt` reports the height needed, or ``R`` over the footprint area
+    fraction placed); once a fit and a failure bracket it, geometric bisection until they
+    are within `tol`. At most `max_trials` scales once one fits.
+    """
     span = ch.variants[0][2].max() if ch.n else 0.0
     if span <= 0:  # only points: the scale does not matter
         h, best = attempt(1.0)
@@ -456,7 +836,7 @@ def _search_scale(attempt, ch, R, r, max_trials=12):
         return best, h, 1
     s_max = max(R - 2 * r - 2, 1) / span  # the longest chart side must fit the square
     total = ch.area.sum()
-    s = min(s_max, math.sqrt(0.8 * R * R / total)) if total > 0 else s_max
+    s = min(s_max, math.sqrt(fill * R * R / total)) if total > 0 else s_max
     best, best_s, best_h, fail_s = None, 0.0, None, math.inf
     trials = 0
     while trials < max_trials or (best is None and trials < 60):
@@ -467,20 +847,18 @@ def _search_scale(attempt, ch, R, r, max_trials=12):
                 best, best_s, best_h = res, s, h
         else:
             fail_s = min(fail_s, s)
-        if best is not None and fail_s / best_s < 1.003:
+        if best is not None and fail_s / best_s < tol:
             break
-        if best is None:  # shrink; the height ratio gives the step when it is finite
-            s *= 0.5 if h == math.inf else min(0.97, 0.995 * math.sqrt(R / h))
+        if best is None:  # shrink
+            s *= 0.7 if h == math.inf else min(0.99, max(0.8, 0.995 * math.sqrt(R / h)))
             if s < 1e-9 * s_max:
                 break
         elif fail_s == math.inf:  # grow up to the bound
             if best_s >= s_max:
                 break
-            s = min(s_max, best_s * max(1.005, math.sqrt(R / max(best_h, 1))))
-        else:  # between a fit and a failure: the height model's guess, kept inside
-            guess = best_s * math.sqrt(R / max(best_h, 1))
-            lo, hi = best_s * 1.001, fail_s / 1.001
-            s = min(max(guess, lo), hi) if trials % 2 else math.sqrt(best_s * fail_s)
+            s = min(s_max, best_s * min(1.1, max(1.01, math.sqrt(R / max(best_h, 1)))))
+        else:
+            s = math.sqrt(best_s * fail_s)
     if best is None:
         raise ProcessingError(
             f"{ch.n} charts do not fit into a {R}x{R} atlas with padding {2 * r} at any scale: "

@@ -20,9 +20,10 @@ from .segment import dual_graph, bisect
 
 #: Default bound on each chart's Sander L2 stretch.
 MAX_STRETCH = 1.05
-#: A half of a chart split for stretch that keeps more than this fraction of its
-#: parent's excess stretch (L2 - 1) is kept as it is: splitting does not help there.
-NO_PROGRESS = 0.9
+#: Charts with fewer faces are not split for stretch (only where a guarantee fails):
+#: on rough or noisy surfaces the stretch is in every small patch, and more charts
+#: would not lower it.
+MIN_STRETCH_SPLIT = 16
 
 
 @dataclass
@@ -107,8 +108,7 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
     W = dual_graph(Vp, Fp, pieces.glued)
     order = np.argsort(pieces.labels, kind="stable")
     bounds = np.flatnonzero(np.r_[True, np.diff(pieces.labels[order]) != 0, True])
-    # work items: (faces, None or (vertices, map) of a parent whose map can start the flattening,
-    # the parent's stretch when it was split for stretch)
+    # work items: (faces, None or (vertices, map) of a parent whose map can start the flattening)
     todo = []
     for i in range(len(bounds) - 1):
         faces = np.sort(order[bounds[i]:bounds[i + 1]])
@@ -117,21 +117,21 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
             parts = coarse_parts(Vp, Fp[faces], W[faces][:, faces].tocsr(), lambda Vc, Fc: [
                 c.faces for c in segment(Vc, Fc, method, max_stretch, None, flatten_options, coarse=False).charts])
         if parts is None:
-            todo.append((faces, None, np.inf))
+            todo.append((faces, None))
         else:
-            todo.extend((faces[p], None, np.inf) for p in parts)
+            todo.extend((faces[p], None) for p in parts)
     charts = []
     reasons = {"not_disk": 0, "solver": 0, "flipped": 0, "overlap": 0, "stretch": 0, "stretch_kept": 0}
     done_faces = 0
     while todo:
         nxt = []
-        for faces, init, parent_stretch in todo:
+        for faces, init in todo:
             verts, Fl = local_mesh(Fp[faces])
             Vl = Vp[verts]
             Fd = disk_faces(Fl, Vl)
             if Fd is None:
                 reasons["not_disk"] += 1
-                nxt.extend((half, None, np.inf) for half in bisect(W, faces))
+                nxt.extend((half, None) for half in bisect(W, faces))
                 continue
             bound = max_stretch
             if max_charts is not None and len(charts) + len(todo) + len(nxt) >= max_charts:
@@ -141,8 +141,7 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
                 pv, puv = init  # the parent's vertices (sorted) contain this chart's
                 start = puv[np.searchsorted(pv, verts)]
             UV, status, stretch = flatten_chart(Vl, Fd, flatten, bound, init=start)
-            if status == "stretch" and stretch - 1.0 > NO_PROGRESS * (parent_stretch - 1.0):
-                # halving did not lower the stretch (rough or noisy surface): more charts will not help
+            if status == "stretch" and len(faces) < MIN_STRETCH_SPLIT:
                 status = "ok"
                 reasons["stretch_kept"] += 1
             if status == "ok":
@@ -154,8 +153,7 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
                 reasons[status] += 1
                 # a locally injective map of the whole is a good start for its halves
                 child = None if UV is None else (verts, UV)
-                ps = stretch if status == "stretch" else np.inf
-                nxt.extend((half, child, ps) for half in bisect(W, faces))
+                nxt.extend((half, child) for half in bisect(W, faces))
         todo = nxt
     charts.sort(key=lambda c: int(c.faces[0]))
     return Segmentation(charts=charts, pieces=pieces, stats={"splits": reasons})
