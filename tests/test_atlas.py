@@ -296,3 +296,15 @@ def test_large_pieces_go_coarse_to_fine_and_still_meet_guarantees(monkeypatch):
     at = build_atlas(V, F)
     assert calls
     _check_atlas(V, F, at)
+
+
+def test_worker_processes_give_identical_charts(monkeypatch):
+    import uvtool.atlas.pipeline as pl
+
+    monkeypatch.setattr(pl._Pool, "MIN_FACES", 0)  # use the pool even on a small mesh
+    V, F = torus(40, 16, noise=0.02)
+    one = segment(V, F, workers=1)
+    two = segment(V, F, workers=2)
+    assert len(one.charts) == len(two.charts) > 1
+    for a, b in zip(one.charts, two.charts):
+        assert np.array_equal(a.faces, b.faces) and np.array_equal(a.UV, b.UV)

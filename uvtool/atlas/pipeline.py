@@ -8,6 +8,7 @@ tried again. Single triangles always pass, so this terminates; only the charts
 that need it are split, which keeps chart counts low.
 """
 
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -58,7 +59,7 @@ class Segmentation:
 
 
 def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatten_options=None,
-            progress=None, coarse=True):
+            progress=None, coarse=True, workers=None):
     """Cut a triangle mesh into checked, flattened disk charts.
 
     Parameters
@@ -79,6 +80,9 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
         Passed to the method.
     progress : callable, optional
         Called with the number of faces accepted so far.
+    workers : int, optional
+        Processes flattening the charts of one level side by side (default:
+        `default_workers`). Results do not depend on it.
     coarse : bool
         Segment pieces of more than `COARSE_ABOVE` faces on a simplified copy
         first (`uvtool.atlas.coarse`); the result is checked at full resolution
@@ -90,17 +94,13 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
         ``charts`` ordered by their first face; ``pieces`` from
         `manifold_pieces`; ``stats`` counts of splits by reason.
     """
-    m = get_method(method)
+    get_method(method)  # an unknown name fails here, before any work
     opts = dict(flatten_options or {})
     if len(F) == 0:
         return Segmentation(charts=[], pieces=manifold_pieces(V, np.zeros((0, 3), dtype=np.int64)),
                             stats={"splits": {}})
 
     takes_init = method in ("arap", "slim")
-
-    def flatten(Vc, Fc, init=None):
-        return m.func(Vc, Fc, **opts) if init is None else m.func(Vc, Fc, init=init, **opts)
-
     weld = weld_coincident(V)
     pieces = manifold_pieces(V, weld[F])
     Fp = pieces.F
@@ -115,7 +115,8 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
         parts = None
         if coarse and len(faces) > COARSE_ABOVE:
             parts = coarse_parts(Vp, Fp[faces], W[faces][:, faces].tocsr(), lambda Vc, Fc: [
-                c.faces for c in segment(Vc, Fc, method, max_stretch, None, flatten_options, coarse=False).charts])
+                c.faces for c in segment(Vc, Fc, method, max_stretch, None, flatten_options, coarse=False,
+                                         workers=workers).charts])
         if parts is None:
             todo.append((faces, None))
         else:
@@ -123,40 +124,105 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
     charts = []
     reasons = {"not_disk": 0, "solver": 0, "flipped": 0, "overlap": 0, "stretch": 0, "stretch_kept": 0}
     done_faces = 0
-    while todo:
-        nxt = []
-        for faces, init in todo:
-            verts, Fl = local_mesh(Fp[faces])
-            Vl = Vp[verts]
-            Fd = disk_faces(Fl, Vl)
-            if Fd is None:
-                reasons["not_disk"] += 1
-                nxt.extend((half, None) for half in bisect(W, faces))
-                continue
+    pool = _Pool(workers)
+    try:
+        while todo:
+            nxt = []
+            tasks = []  # (faces, verts, Fd, start, bound) of the disks of this level
+            for faces, init in todo:
+                verts, Fl = local_mesh(Fp[faces])
+                Fd = disk_faces(Fl, Vp[verts])
+                if Fd is None:
+                    reasons["not_disk"] += 1
+                    nxt.extend((half, None) for half in bisect(W, faces))
+                    continue
+                start = None
+                if init is not None and takes_init:
+                    pv, puv = init  # the parent's vertices (sorted) contain this chart's
+                    start = puv[np.searchsorted(pv, verts)]
+                tasks.append((faces, verts, Fd, start))
+            # flattenings of one level are independent: run them side by side
             bound = max_stretch
-            if max_charts is not None and len(charts) + len(todo) + len(nxt) >= max_charts:
+            if max_charts is not None and len(charts) + len(tasks) + len(nxt) >= max_charts:
                 bound = np.inf
-            start = None
-            if init is not None and takes_init:
-                pv, puv = init  # the parent's vertices (sorted) contain this chart's
-                start = puv[np.searchsorted(pv, verts)]
-            UV, status, stretch = flatten_chart(Vl, Fd, flatten, bound, init=start)
-            if status == "stretch" and len(faces) < MIN_STRETCH_SPLIT:
-                status = "ok"
-                reasons["stretch_kept"] += 1
-            if status == "ok":
-                charts.append(Chart(faces, verts, Fd, UV, stretch))
-                done_faces += len(faces)
-                if progress is not None:
-                    progress(done_faces)
-            else:
-                reasons[status] += 1
-                # a locally injective map of the whole is a good start for its halves
-                child = None if UV is None else (verts, UV)
-                nxt.extend((half, child) for half in bisect(W, faces))
-        todo = nxt
+            results = pool.map(_flatten_task, [(method, opts, Vp[v], Fd, bound, st) for _, v, Fd, st in tasks],
+                               sizes=[len(t[0]) for t in tasks])
+            for (faces, verts, Fd, _), (UV, status, stretch) in zip(tasks, results):
+                if status == "stretch" and len(faces) < MIN_STRETCH_SPLIT:
+                    status = "ok"
+                    reasons["stretch_kept"] += 1
+                if status == "ok":
+                    charts.append(Chart(faces, verts, Fd, UV, stretch))
+                    done_faces += len(faces)
+                    if progress is not None:
+                        progress(done_faces)
+                else:
+                    reasons[status] += 1
+                    # a locally injective map of the whole is a good start for its halves
+                    child = None if UV is None else (verts, UV)
+                    nxt.extend((half, child) for half in bisect(W, faces))
+            todo = nxt
+    finally:
+        pool.close()
     charts.sort(key=lambda c: int(c.faces[0]))
     return Segmentation(charts=charts, pieces=pieces, stats={"splits": reasons})
+
+
+def default_workers():
+    """``$UVTOOL_WORKERS`` if set, else the number of CPUs (at most 4)."""
+    env = os.environ.get("UVTOOL_WORKERS")
+    if env and env.isdigit() and int(env) > 0:
+        return int(env)
+    return max(1, min(4, os.cpu_count() or 1))
+
+
+def _flatten_task(args):
+    """Flatten one chart (module level, so that worker processes can run it)."""
+    method, opts, V, F, bound, init = args
+    func = get_method(method).func
+
+    def flatten(Vc, Fc, init=None):
+        return func(Vc, Fc, **opts) if init is None else func(Vc, Fc, init=init, **opts)
+
+    return flatten_chart(V, F, flatten, bound, init=init)
+
+
+class _Pool:
+    """Runs `_flatten_task` over a level's charts, in worker processes when that pays.
+
+    Small levels run in this process (forking costs more than they take); the
+    pool starts on first use and uses fork, so workers share the parent's
+    imports. Output order is input order, so results never depend on workers.
+    """
+
+    #: Faces in a level below which it runs in this process.
+    MIN_FACES = 40_000
+
+    def __init__(self, workers):
+        self.workers = default_workers() if workers is None else int(workers)
+        self.ex = None
+
+    def map(self, fn, items, sizes):
+        if self.workers < 2 or len(items) < 2 or sum(sizes) < self.MIN_FACES:
+            return [fn(a) for a in items]
+        if self.ex is None:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor
+
+            try:
+                ctx = mp.get_context("fork")
+            except ValueError:  # no fork on this platform: stay serial
+                self.workers = 1
+                return [fn(a) for a in items]
+            self.ex = ProcessPoolExecutor(self.workers, mp_context=ctx)
+        # biggest first, so the last task to finish is a small one
+        order = np.argsort(-np.asarray(sizes), kind="stable")
+        futures = {int(i): self.ex.submit(fn, items[i]) for i in order}
+        return [futures[i].result() for i in range(len(items))]
+
+    def close(self):
+        if self.ex is not None:
+            self.ex.shutdown()
 
 
 @dataclass
