@@ -152,7 +152,7 @@ def flatten_chart(V, Fl, flatten, max_stretch=np.inf, init=None):
     stretch = chart_stretch(V, Fl, UV)
     if not np.isfinite(stretch):
         return None, "flipped", stretch
-    if boundary_self_intersections(UV, Fl):
+    if boundary_self_intersections(UV, Fl, weld=False):
         return UV, "overlap", stretch
     if stretch > max_stretch:
         return UV, "stretch", stretch

@@ -59,7 +59,7 @@ def _segments_intersect(p1, p2, q1, q2):
     return proper
 
 
-def boundary_self_intersections(UV, FUV):
+def boundary_self_intersections(UV, FUV, weld=True):
     """Number of pairs of UV boundary edges that cross (edges sharing a vertex excluded).
 
     The boundary is that of the UV mesh (faces `FUV`), so seams count as
@@ -67,10 +67,12 @@ def boundary_self_intersections(UV, FUV):
     duplicate vt, e.g. where only normals differ), so coincident copies of an edge
     are not counted as crossing. Candidate pairs come from a k-d tree on edge
     midpoints: two segments that meet have midpoints no farther apart than the
-    longest edge.
+    longest edge. ``weld=False`` skips the merge (a chart's own map has no copies).
     """
-    UV, weld = np.unique(UV, axis=0, return_inverse=True)
-    E = boundary_edges(weld.ravel()[FUV])
+    if weld:
+        UV, ids = np.unique(UV, axis=0, return_inverse=True)
+        FUV = ids.ravel()[FUV]
+    E = boundary_edges(FUV)
     if len(E) < 3:
         return 0
     P, Q = UV[E[:, 0]], UV[E[:, 1]]

@@ -31,13 +31,17 @@ def check_disk(F, path=None):
     TopologyError
         With a message saying what the mesh is instead.
     """
-    counts, _ = edge_face_counts(F)
+    counts, E = edge_face_counts(F)
     nm = int(np.sum(counts > 2))
     if nm:
         raise TopologyError(f"not edge-manifold: {nm} edges are shared by more than two faces; {_ATLAS}", path)
     ncomp, _ = connected_components(F)
     if ncomp != 1:
         raise TopologyError(f"{ncomp} connected components; {_ATLAS}", path)
+    # cheap counts first (closed meshes and holes are common atlas inputs); orientation last
+    chi = euler_characteristic(F)
+    if not np.any(counts == 1):
+        raise TopologyError(f"closed surface (genus {(2 - chi) / 2:g}) with no boundary to flatten; {_ATLAS}", path)
     F2, flipped, orientable = orient_faces(F)
     if not orientable:
         raise TopologyError(f"not orientable (like a Moebius strip); {_ATLAS}", path)
@@ -45,11 +49,8 @@ def check_disk(F, path=None):
         loops = boundary_loops(F2)
     except ValueError as exc:
         raise TopologyError(f"boundary is not a simple loop ({exc}); {_ATLAS}", path) from None
-    chi = euler_characteristic(F2)
     b = len(loops)
     genus = (2 - chi - b) / 2
-    if b == 0:
-        raise TopologyError(f"closed surface (genus {genus:g}) with no boundary to flatten; {_ATLAS}", path)
     if b > 1:
         raise TopologyError(f"{b} boundary loops (a disk has one); {_ATLAS}", path)
     if chi != 1:
