@@ -55,15 +55,16 @@ def test_deterministic():
     assert np.array_equal(a["UV"], b["UV"]) and np.array_equal(a["FUV"], b["FUV"])
 
 
-def test_ignored_degenerate_faces_get_uvs():
+def test_ignored_degenerate_faces_are_kept_as_xatlas_leaves_them():
     V, F = grid(3)
     F = np.vstack([F, [[0, 1, 1]], [[0, 1, 2]]])  # a repeated index; a zero-area (colinear) face
     r = xb.run_xatlas(V, F, resolution=128)
     assert r["ignored_faces"] == 2 and r["notes"]
     assert np.array_equal(r["vmapping"][r["FUV"]], F)
     assert r["UV"].min() >= 0 and r["UV"].max() <= 1
-    # each ignored face has UV vertices of its own, so it joins no chart
-    assert not np.isin(r["FUV"][-2:], r["FUV"][:-2]).any()
+    # not repaired: each ignored face is collapsed onto one UV point
+    corners = r["UV"][r["FUV"][-2:]]
+    assert np.allclose(corners, corners[:, :1])
 
 
 def test_crash_is_reported(monkeypatch):

@@ -18,6 +18,7 @@ COLUMNS = [
     ("flipped", "flipped", "{:d}"),
     ("overlapping_pixels", "overlap px", "{:d}"),
     ("mirrored_charts", "mirrored", "{:d}"),
+    ("degenerate_uv", "collapsed", "{:d}"),
     ("stretch_l2", "L2", "{:.3f}"),
     ("stretch_linf", "Linf", "{:.2f}"),
     ("area_distortion_mean", "area", "{:.3f}"),
@@ -40,8 +41,9 @@ def _row(tool, rep=None, error=None, wall=None):
     else:
         t = sum(v for k, v in rep["timings"].items() if k in _COMPUTE_STAGES)
     row.update({k: m.get(k) for k, _, _ in COLUMNS})
-    row.update(time_s=t, charts=rep["charts"], utilization=rep["utilization"], mode=rep["mode"],
-               method=rep["method"])
+    # xatlas: its own chart count (faces it left out, collapsed onto a point, are no charts)
+    charts = rep["method_info"].get("chart_count", rep["charts"]) if rep["mode"] == "xatlas" else rep["charts"]
+    row.update(time_s=t, charts=charts, utilization=rep["utilization"], mode=rep["mode"], method=rep["method"])
     return row
 
 

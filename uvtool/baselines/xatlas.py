@@ -75,45 +75,6 @@ def _run_worker(V, F, resolution, padding, timeout, path):
             return {k: z[k] for k in z.files}
 
 
-def _flatten(P0, P1, P2):
-    """Isometric 2D copies of triangles, counter-clockwise: (g, 3, 2) with corner 0 at the origin."""
-    e1, e2 = P1 - P0, P2 - P0
-    x1 = np.linalg.norm(e1, axis=1)
-    u = np.divide(e1, x1[:, None], out=np.zeros_like(e1), where=x1[:, None] > 0)
-    x2 = np.einsum("ij,ij->i", e2, u)
-    y2 = np.linalg.norm(e2 - x2[:, None] * u, axis=1)
-    T = np.zeros((len(P0), 3, 2))
-    T[:, 1, 0], T[:, 2, 0], T[:, 2, 1] = x1, x2, y2
-    return T
-
-
-def _chart_ignored_faces(V, F, UV, FUV, vmapping, charted, ign, scale):
-    """Give each face xatlas ignored three UV vertices of its own, a flattened copy at atlas scale.
-
-    The copy is anchored at the UV of a charted copy of one of its corners (so a
-    texture shows the colour of the neighbourhood), or at the origin, and
-    shifted into the unit square. Returns the extended UV and vmapping; FUV is
-    changed in place.
-    """
-    g = np.flatnonzero(ign)
-    Fi = F[g]
-    T = _flatten(V[Fi[:, 0]], V[Fi[:, 1]], V[Fi[:, 2]]) * scale  # (g, 3, 2)
-    anchor_of = np.full(len(V), -1, dtype=np.int64)
-    ids = np.flatnonzero(charted)
-    orig, first = np.unique(vmapping[ids], return_index=True)
-    anchor_of[orig] = ids[first]
-    A = anchor_of[Fi]  # (g, 3) charted UV vertex per corner, or -1
-    col = np.argmax(A >= 0, axis=1)
-    a = A[np.arange(len(g)), col]
-    base = np.where((a >= 0)[:, None], UV[np.maximum(a, 0)], 0.0)
-    T = T - T[np.arange(len(g)), col][:, None, :] + base[:, None, :]
-    lo, hi = T.min(axis=1), T.max(axis=1)
-    T += (np.maximum(0.0, -lo) - np.maximum(0.0, hi - 1.0))[:, None, :]
-    new = len(UV) + np.arange(3 * len(g)).reshape(-1, 3)
-    FUV[g] = new
-    return np.vstack([UV, np.clip(T.reshape(-1, 2), 0.0, 1.0)]), np.concatenate([vmapping, Fi.ravel()])
-
-
 def run_xatlas(V, F, resolution=2048, padding=4, timeout=600, path=None):
     """Chart, parametrize and pack a mesh with xatlas, in a child process.
 
@@ -147,9 +108,9 @@ def run_xatlas(V, F, resolution=2048, padding=4, timeout=600, path=None):
         ``atlas_count``, ``utilization`` (page 0) and ``utilization_per_atlas``,
         ``texels_per_unit`` as xatlas reports them; ``atlas_width``,
         ``atlas_height`` (texels); ``ignored_faces``, the number of faces xatlas
-        left out of every chart (degenerate ones): each gets its own UV
-        triangle, an isometric copy at the atlas's texel density placed at a
-        charted copy of one of its corners; ``seconds``, the time of
+        left out of every chart (degenerate ones, or any it could not chart):
+        kept as xatlas returns them, every corner on one UV point (a baseline
+        is measured as it is, not repaired); ``seconds``, the time of
         ``Atlas.generate`` measured in the child; ``wall_seconds``, the whole
         call; ``notes``, list of str.
 
@@ -183,16 +144,8 @@ def run_xatlas(V, F, resolution=2048, padding=4, timeout=600, path=None):
     ign = ~charted[FUV].all(axis=1)
     notes = []
     if ign.any():
-        tpu = float(res["texels_per_unit"])
-        scale = np.array([tpu / width, tpu / height]) if width and height else np.zeros(2)
-        UV, vmapping = _chart_ignored_faces(V, F, UV, FUV, vmapping, charted, ign, scale)
-        atlas_index = np.concatenate([atlas_index, np.full(3 * int(ign.sum()), -1)])
-        # drop UV vertices that only ignored faces used
-        used = np.zeros(len(UV), dtype=bool)
-        used[FUV.ravel()] = True
-        remap = np.cumsum(used) - 1
-        FUV, UV, vmapping, atlas_index = remap[FUV], UV[used], vmapping[used], atlas_index[used]
-        notes.append(f"xatlas ignored {int(ign.sum())} degenerate face(s); each got its own UV triangle")
+        # kept as xatlas leaves them (collapsed onto one UV point: unbounded stretch), not repaired
+        notes.append(f"xatlas left {int(ign.sum())} face(s) out of every chart, their UVs collapsed to a point")
     if pages > 1:
         notes.append(f"xatlas made {pages} atlas pages; each page's UVs fill [0,1]^2 and pages overlap "
                      "(atlas_index gives the page)")
