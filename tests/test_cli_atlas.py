@@ -157,3 +157,23 @@ def test_stats_of_an_atlas_matches_its_report(capfd, tmp_path, torus_obj):
     s, r = json.loads(out)["metrics"], json.loads(rep.read_text())["metrics"]
     for key in ("charts", "flipped", "mirrored_charts", "overlapping_pixels", "stretch_l2", "seam_length"):
         assert s[key] == pytest.approx(r[key], rel=1e-9), key
+
+
+def test_a_broken_guarantee_is_refused_and_nothing_written(capfd, tmp_path, torus_obj, monkeypatch):
+    """The checks run on the result before writing: a packer that stacks two charts is caught."""
+    import uvtool.atlas.pack as pack
+
+    real = pack.pack_charts
+
+    def stacked(charts, **kw):
+        placed, info = real(charts, **kw)
+        placed[1] = placed[1] - placed[1].mean(axis=0) + placed[0].mean(axis=0)  # on top of chart 0
+        placed[1] = placed[1].clip(0, 1)
+        return placed, info
+
+    monkeypatch.setattr(pack, "pack_charts", stacked)
+    out = tmp_path / "o.obj"
+    code, _, err = run(capfd, "unwrap", torus_obj, "-o", out, "--report", tmp_path / "r.json")
+    assert code == 1
+    assert "internal check failed" in err and "overlapping_pixels" in err and "Traceback" not in err
+    assert not out.exists() and not (tmp_path / "r.json").exists()
