@@ -566,21 +566,14 @@ def test_disk_without_interior_vertices(capfd, tmp_path, outdir, method, mesh):
     assert uv.min() >= 0 and uv.max() <= 1
 
 
-@pytest.mark.parametrize("rel", ["disk/annulus.obj", "disk/beetle-11holes.obj"])
-def test_several_boundary_loops_get_an_atlas(capfd, outdir, rel):
+@pytest.mark.parametrize("rel,why", [("disk/annulus.obj", "boundary loops"),
+                                     ("disk/beetle-11holes.obj", "boundary loops"),
+                                     ("closed/spot-low.obj", "closed surface"),
+                                     ("closed/double-torus.obj", "closed surface")])
+def test_non_disks_get_an_atlas(capfd, outdir, rel, why):
     path = shared_mesh(rel)
     code, _, err = run(capfd, "unwrap", path, "-o", outdir / "uv.obj", "--report", outdir / "r.json")
     assert code == 0, err
     rep = json.loads((outdir / "r.json").read_text())
     assert rep["mode"] == "atlas" and rep["charts"] >= 2
-    assert any("boundary loops" in n for n in rep["notes"])
-
-
-@pytest.mark.parametrize("rel", ["closed/spot-low.obj", "closed/double-torus.obj"])
-def test_closed_surfaces_get_an_atlas(capfd, outdir, rel):
-    path = shared_mesh(rel)
-    code, _, err = run(capfd, "unwrap", path, "-o", outdir / "uv.obj", "--report", outdir / "r.json")
-    assert code == 0, err
-    rep = json.loads((outdir / "r.json").read_text())
-    assert rep["mode"] == "atlas" and rep["charts"] >= 2
-    assert any("closed surface" in n for n in rep["notes"])
+    assert any(why in n for n in rep["notes"])

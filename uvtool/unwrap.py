@@ -9,7 +9,7 @@ import time
 import numpy as np
 
 from . import __version__
-from .errors import InputError, ProcessingError
+from .errors import InputError, ProcessingError, TopologyError
 from .io import check_output_path, clean_mesh, normalize_positions, read_mesh, write_json, write_mesh
 from .metrics import distortion_metrics
 from .param import get_method
@@ -28,7 +28,7 @@ class _Clock:
         self.t = now
 
 
-def unwrap_arrays(V, F, method="slim", boundary="circle", iterations=None, path=None):
+def unwrap_arrays(V, F, method="slim", boundary="circle", iterations=None, path=None, disk=None):
     """Flatten a single-disk mesh with a registered method.
 
     Parameters
@@ -42,6 +42,8 @@ def unwrap_arrays(V, F, method="slim", boundary="circle", iterations=None, path=
         For fixed-boundary methods.
     iterations : int, optional
         For iterative methods.
+    disk : tuple, optional
+        ``check_disk(F)``'s result when the caller already has it.
 
     Returns
     -------
@@ -52,7 +54,7 @@ def unwrap_arrays(V, F, method="slim", boundary="circle", iterations=None, path=
         ``mirrored``, ``method_info``.
     """
     m = get_method(method)
-    F2, topo = check_disk(F, path)
+    F2, topo = check_disk(F, path) if disk is None else disk
     opts = {}
     if "boundary" in m.options:
         opts["boundary"] = boundary
@@ -108,11 +110,10 @@ DISK_METHOD = "slim"
 
 def _single_chart_problem(UV, F):
     """Why a single-disk flattening fails the atlas guarantees, or None."""
+    from .atlas.charts import bad_faces
     from .metrics.distortion import boundary_self_intersections
-    from .operators.geometry import signed_doublearea_2d
 
-    a = signed_doublearea_2d(UV, F)
-    bad = int(np.sum(a <= 1e-12 * max(a.sum(), 1e-300)))
+    bad = int(bad_faces(UV, F).sum())
     if bad:
         return f"{bad} flipped or degenerate triangles"
     crossings = boundary_self_intersections(UV, F)
@@ -161,7 +162,6 @@ def unwrap_file(inp, out, method=None, boundary="circle", iterations=None, repor
     """
     from .atlas.pipeline import MAX_STRETCH, build_atlas
     from .topology import check_disk
-    from .errors import TopologyError
 
     for target in (out, report, chart_ids):
         if target is not None:
@@ -178,8 +178,9 @@ def unwrap_file(inp, out, method=None, boundary="circle", iterations=None, repor
     clock.lap("repair")
     repairs = list(mesh.notes) + list(clean.repairs)
     notes = []
-    mode, topo, method_info, chart_face = None, None, {}, None
+    mode, topo, method_info = None, None, {}
     scale = None
+    tpu = None if texels_per_unit is None else float(texels_per_unit) * extent
     if method == "xatlas":
         from .baselines.xatlas import run_xatlas
 
@@ -187,19 +188,20 @@ def unwrap_file(inp, out, method=None, boundary="circle", iterations=None, repor
         res = run_xatlas(mesh.V, mesh.F, resolution=resolution, padding=padding, timeout=xatlas_timeout,
                          path=str(inp))
         UV, FUV = res["UV"], res["FUV"]
-        F_all = mesh.F
+        F_all = np.asarray(mesh.F, dtype=np.int64)
         method_info = {k: v for k, v in res.items() if k not in ("UV", "FUV", "vmapping")}
         clock.lap("parameterize")
     else:
         if not atlas:
             try:
-                F2, topo = check_disk(clean.F, inp)
+                disk = check_disk(clean.F, inp)
+                topo = disk[1]
                 mode = "disk"
             except TopologyError as exc:
                 notes.append(f"atlas mode: {exc.message}")
         if mode == "disk":
             dm = method or DISK_METHOD
-            UVd, info = unwrap_arrays(clean.V, clean.F, dm, boundary, iterations, path=inp)
+            UVd, info = unwrap_arrays(clean.V, clean.F, dm, boundary, iterations, path=inp, disk=disk)
             problem = _single_chart_problem(UVd, info["F"])
             if problem is None:
                 from .atlas.pack import pack_charts
@@ -210,12 +212,10 @@ def unwrap_file(inp, out, method=None, boundary="circle", iterations=None, repor
                 method_info = info["method_info"]
                 # one chart, packed like an atlas: turned to fill the square, padded
                 UVs = UVd * np.sqrt(doublearea(clean.V, Fc).sum() / signed_doublearea_2d(UVd, Fc).sum())
-                tpu = None if texels_per_unit is None else float(texels_per_unit) * extent
                 placed, pk = pack_charts([(UVs, Fc)], resolution=resolution, padding=padding, texels_per_unit=tpu)
                 method_info = dict(method_info, pack=_jsonable(pk))
                 scale = float(pk["texels_per_unit"]) / extent / resolution
                 UV, FUV_c = placed[0], Fc
-                chart_face = np.zeros(len(Fc), dtype=np.int64)
                 reor = np.zeros(len(Fc), dtype=bool)
                 reor[flipped] = True
                 method = dm
@@ -228,11 +228,10 @@ def unwrap_file(inp, out, method=None, boundary="circle", iterations=None, repor
             opts = dict(ATLAS_FLATTEN_OPTIONS.get(method, {}))
             if iterations is not None:
                 opts["iterations"] = int(iterations)
-            tpu = None if texels_per_unit is None else float(texels_per_unit) * extent
             at = build_atlas(clean.V, clean.F, method=method, max_stretch=max_stretch, max_charts=max_charts,
                              resolution=resolution, padding=padding, texels_per_unit=tpu,
                              flatten_options=opts, clock=clock, progress=progress)
-            Fc, UV, FUV_c, chart_face, reor = at.F, at.UV, at.FUV, at.chart, at.reoriented
+            Fc, UV, FUV_c, reor = at.F, at.UV, at.FUV, at.reoriented
             pk = at.pack_info
             scale = float(pk.get("texels_per_unit", 0.0)) / extent / resolution
             pieces = at.segmentation.pieces
@@ -257,19 +256,15 @@ def unwrap_file(inp, out, method=None, boundary="circle", iterations=None, repor
         FUV[clean.face_ids] = FUV_c
         placed = np.zeros(len(mesh.F), dtype=bool)
         placed[clean.face_ids] = True
-        chart_all = np.full(len(mesh.F), -1, dtype=np.int64)
-        chart_all[clean.face_ids] = chart_face
         keep = np.ones(len(mesh.F), dtype=bool)
         keep[clean.duplicate_face_ids] = False
-        F_all, FUV, placed, chart_all = F_all[keep], FUV[keep], placed[keep], chart_all[keep]
+        F_all, FUV, placed = F_all[keep], FUV[keep], placed[keep]
         if mode == "disk":  # one UV per file vertex, as issue 2 writes it (PLY: plain s, t)
             UV = _output_uvs(len(mesh.V), F_all, clean, UV)
             FUV = F_all.copy()
         else:
             FUV, UV = _setaside_uvs(F_all, FUV, placed, UV, len(mesh.V))
-    if mode == "xatlas":
-        F_all = np.asarray(F_all, dtype=np.int64)
-    metrics, pixel = _atlas_measures(mesh.V, F_all, UV, FUV, resolution, padding)
+    metrics, pixel, labels = _atlas_measures(mesh.V, F_all, UV, FUV, resolution, padding)
     clock.lap("metrics")
     guarantees = {"flipped": metrics["flipped"], "mirrored_charts": metrics["mirrored_charts"],
                   "overlapping_pixels": pixel["overlapping_pixels"],
@@ -280,16 +275,11 @@ def unwrap_file(inp, out, method=None, boundary="circle", iterations=None, repor
         if broken:
             raise ProcessingError("internal check failed: " + ", ".join(f"{k}={guarantees[k]}" for k in broken), inp)
     header = f"uvtool {__version__} unwrap --method {method}\nsource: {inp}"
-    groups = None
-    if mode != "disk":
-        from .metrics.atlas import chart_labels
-
-        groups = chart_labels(FUV)
     write_mesh(out, mesh.V, F_all, UV, FUV, header=header)
     if chart_ids is not None:
         from .io import write_lines
 
-        write_lines(chart_ids, (groups if groups is not None else np.zeros(len(F_all), dtype=np.int64)).tolist())
+        write_lines(chart_ids, (np.zeros(len(F_all), dtype=np.int64) if mode == "disk" else labels).tolist())
     clock.lap("write")
     rep = {
         "uvtool_version": __version__,
@@ -321,7 +311,7 @@ def unwrap_file(inp, out, method=None, boundary="circle", iterations=None, repor
 
 
 def _atlas_measures(V, F, UV, FUV, resolution, padding):
-    """atlas_metrics plus the pixel report over faces of positive 3D area."""
+    """atlas_metrics, the pixel report over faces of positive 3D area, and the chart of each face."""
     from .atlas.raster import atlas_pixel_report
     from .metrics.atlas import atlas_metrics, chart_labels
     from .operators.geometry import doublearea
@@ -333,7 +323,7 @@ def _atlas_measures(V, F, UV, FUV, resolution, padding):
     good = a > 1e-12 * max(a.max(initial=0.0), 1e-300)
     labels = chart_labels(FUV)
     pixel = atlas_pixel_report(UV, FUV[good], labels[good], resolution, padding)
-    return metrics, pixel
+    return metrics, pixel, labels
 
 
 def stats_file(path, resolution=2048, padding=4):
@@ -341,7 +331,7 @@ def stats_file(path, resolution=2048, padding=4):
     mesh = read_mesh(path, with_uv=True)
     if mesh.UV is None:
         raise InputError("no texture coordinates (vt) in file", path)
-    metrics, pixel = _atlas_measures(mesh.V, mesh.F, mesh.UV, mesh.FUV, resolution, padding)
+    metrics, pixel, _ = _atlas_measures(mesh.V, mesh.F, mesh.UV, mesh.FUV, resolution, padding)
     metrics.update(overlapping_pixels=pixel["overlapping_pixels"], utilization=pixel["utilization"])
     return {"uvtool_version": __version__, "input": str(path), "faces": int(len(mesh.F)),
             "uv_vertices": int(len(mesh.UV)), "resolution": resolution, "padding": padding, "metrics": metrics}

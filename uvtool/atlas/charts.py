@@ -94,6 +94,12 @@ def triangle_chart(V, F):
     return UV
 
 
+def bad_faces(UV, F):
+    """Faces whose signed UV area is at most 1e-12 of the total (flipped or degenerate): (m,) bool."""
+    a = signed_doublearea_2d(UV, F)
+    return a <= 1e-12 * max(a.sum(), 1e-300)
+
+
 def chart_stretch(V, F, UV):
     """Sander L2 stretch of a chart's map, normalized by its total areas (1 is isometric)."""
     s1, s2, area = face_singular_values(V, F, UV)
@@ -140,12 +146,11 @@ def flatten_chart(V, Fl, flatten, max_stretch=np.inf, init=None):
         return None, "solver", np.inf
     if UV.shape != (len(V), 2) or not np.all(np.isfinite(UV)):
         return None, "solver", np.inf
-    a = signed_doublearea_2d(UV, Fl)
-    if a.sum() < 0:  # a mirrored layout: reflect it back (the surface's own orientation)
+    tot = signed_doublearea_2d(UV, Fl).sum()
+    if tot < 0:  # a mirrored layout: reflect it back (the surface's own orientation)
         UV[:, 0] = -UV[:, 0]
-        a = -a
-    tot = a.sum()
-    if tot <= 0 or a.min() <= 1e-12 * tot:
+        tot = -tot
+    if tot <= 0 or bad_faces(UV, Fl).any():
         return None, "flipped", np.inf
     a3 = doublearea(V, Fl).sum()
     UV = (UV - UV.mean(axis=0)) * np.sqrt(a3 / tot)

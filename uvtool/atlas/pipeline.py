@@ -94,13 +94,12 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
         ``charts`` ordered by their first face; ``pieces`` from
         `manifold_pieces`; ``stats`` counts of splits by reason.
     """
-    get_method(method)  # an unknown name fails here, before any work
+    takes_init = "init" in get_method(method).options  # (an unknown name fails here, before any work)
     opts = dict(flatten_options or {})
     if len(F) == 0:
         return Segmentation(charts=[], pieces=manifold_pieces(V, np.zeros((0, 3), dtype=np.int64)),
                             stats={"splits": {}})
 
-    takes_init = method in ("arap", "slim")
     weld = weld_coincident(V)
     pieces = manifold_pieces(V, weld[F])
     Fp = pieces.F
@@ -288,7 +287,6 @@ def build_atlas(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, r
     FUV = np.zeros((m, 3), dtype=np.int64)
     Fout = np.asarray(F, dtype=np.int64).copy()
     chart = np.zeros(m, dtype=np.int64)
-    reoriented = np.zeros(m, dtype=bool)
     pieces = seg.pieces
     offset = 0
     for cid, (c, P) in enumerate(zip(seg.charts, placed)):

@@ -24,7 +24,8 @@ class Method:
     summary : str
         One line for ``--help`` and the docs.
     options : tuple of str
-        Generic options the function accepts: ``boundary``, ``iterations``, ``info``.
+        Generic options the function accepts: ``boundary``, ``iterations``, ``info``,
+        ``init`` (a starting map).
     """
 
     name: str
@@ -54,10 +55,11 @@ METHODS = {m.name: m for m in [
     Method("scp", _P + "scp:scp", "free-boundary",
            "spectral conformal map, no pins (Mullen et al. 2008)", ("iterations",)),
     Method("arap", _P + "arap:arap", "nonlinear",
-           "as-rigid-as-possible, local/global, one factorization (Liu et al. 2008)", ("iterations", "info")),
+           "as-rigid-as-possible, local/global, one factorization (Liu et al. 2008)",
+           ("iterations", "info", "init")),
     Method("slim", _P + "slim:slim", "nonlinear",
            "symmetric Dirichlet by SLIM from a Tutte map, never flips (Rabinovich et al. 2017)",
-           ("iterations", "info")),
+           ("iterations", "info", "init")),
 ]}
 
 
