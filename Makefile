@@ -19,7 +19,9 @@ demo: $(STAMP)
 	$(BIN)/python sample_meshes/generate.py --check
 	$(BIN)/uvtool unwrap sample_meshes/bumpy-disk.obj -o out/bumpy-disk-slim.obj --method slim --report out/bumpy-disk-slim.json
 	$(BIN)/uvtool unwrap sample_meshes/bumpy-disk.obj -o out/bumpy-disk-lscm.ply --method lscm --report out/bumpy-disk-lscm.json
-	$(BIN)/uvtool unwrap sample_meshes/torus.obj -o out/torus-atlas.obj --report out/torus-atlas.json
+	$(BIN)/uvtool unwrap sample_meshes/torus.obj -o out/torus-atlas.obj --report out/torus-atlas.json \
+		--layout out/torus-layout.png --heatmap out/torus-heatmap.png
+	$(BIN)/uvtool checker-render out/torus-atlas.obj -o out/torus-render.png --size 800x600 --view grid
 	$(BIN)/uvtool unwrap sample_meshes/torus.obj -o out/torus-atlas.glb
 	$(BIN)/uvtool stats out/bumpy-disk-slim.obj
 	@echo "demo outputs written to out/"
@@ -31,6 +33,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/solvers.py
 	$(BIN)/python benchmarks/unwrap_disk.py
 	$(BIN)/python benchmarks/atlas.py
+	$(BIN)/python benchmarks/render.py
 
 clean:
 	rm -rf out .pytest_cache

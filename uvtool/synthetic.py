@@ -136,3 +136,62 @@ def moebius(nu=40, nv=5, width=0.4):
     a, b = (nu - 1) * nv + j, nv - 1 - j
     c, d = nv - 2 - j, (nu - 1) * nv + j + 1
     return V, np.concatenate([F, np.stack([a, b, c], 1), np.stack([a, c, d], 1)]).astype(np.int64)
+
+
+def bar(n_length=40, n_side=4, length=1.0, width=0.1):
+    """A closed square bar along x: a tube of square cross-section, capped by two fans.
+
+    Returns
+    -------
+    V : (n, 3) float64
+        Rest positions, x in [0, length], the cross-section centred on the x axis.
+    F : (m, 3) int64
+        Outward-oriented triangles.
+    s : (n,) float64
+        Arc-length coordinate of each vertex along the bar (its x at rest).
+    """
+    k = 4 * n_side  # points around the perimeter
+    t = np.arange(k) / n_side  # 0..4 around the square
+    side, frac = np.floor(t).astype(int), t - np.floor(t)
+    h = width / 2
+    corners = np.array([[-h, -h], [h, -h], [h, h], [-h, h]])
+    ring = corners[side] + frac[:, None] * (corners[(side + 1) % 4] - corners[side])
+    xs = np.linspace(0.0, length, n_length + 1)
+    V = np.concatenate([np.c_[np.full(k, x), ring] for x in xs] + [[[0.0, 0, 0]], [[length, 0, 0]]])
+    F = []
+    for i in range(n_length):
+        a = i * k + np.arange(k)
+        b = i * k + (np.arange(k) + 1) % k
+        F += [np.c_[a, b, b + k], np.c_[a, b + k, a + k]]
+    c0, c1 = len(V) - 2, len(V) - 1
+    r0, r1 = np.arange(k), n_length * k + np.arange(k)
+    F += [np.c_[np.full(k, c0), np.roll(r0, -1), r0], np.c_[np.full(k, c1), r1, np.roll(r1, -1)]]
+    F = np.concatenate(F).astype(np.int64)
+    vol = np.einsum("ij,ij->i", V[F[:, 0]], np.cross(V[F[:, 1]], V[F[:, 2]])).sum()
+    if vol < 0:
+        F = F[:, ::-1].copy()
+    return V, F, V[:, 0].copy()
+
+
+def bend_bar(V, s, angle, length=1.0):
+    """Bend a bar (from `bar`) in the xy plane by `angle` radians, cross-sections kept rigid.
+
+    Section s is turned by ``phi = angle s / length`` about z and centred on the arc of
+    radius ``length / angle`` through the origin tangent to x: the centre line keeps its
+    length, the sections their shape.
+    """
+    phi = angle * s / length
+    y, z = V[:, 1], V[:, 2]
+    if abs(angle) < 1e-12:
+        cx, cy = s, np.zeros_like(s)
+    else:
+        R = length / angle
+        cx, cy = R * np.sin(phi), R * (1 - np.cos(phi))
+    return np.c_[cx - y * np.sin(phi), cy + y * np.cos(phi), z]
+
+
+def twist_bar(V, s, angle, length=1.0):
+    """Twist a bar (from `bar`) about its axis by `angle` radians over its length (sections rigid)."""
+    psi = angle * s / length
+    y, z = V[:, 1], V[:, 2]
+    return np.c_[V[:, 0], y * np.cos(psi) - z * np.sin(psi), y * np.sin(psi) + z * np.cos(psi)]

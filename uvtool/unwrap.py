@@ -148,7 +148,7 @@ def _setaside_uvs(F_out, FUV, placed, UV, n_file):
 
 def unwrap_file(inp, out, method=None, boundary="circle", iterations=None, report=None, atlas=False,
                 max_stretch=None, max_charts=None, resolution=2048, padding=4, texels_per_unit=None,
-                chart_ids=None, progress=None, xatlas_timeout=600):
+                chart_ids=None, progress=None, xatlas_timeout=600, layout=None, heatmap=None, image_size=1024):
     """Run the whole unwrap job on files; returns the report dict.
 
     A single disk is flattened as one chart (issue-2 methods) unless ``atlas``;
@@ -158,7 +158,9 @@ def unwrap_file(inp, out, method=None, boundary="circle", iterations=None, repor
     ``method="xatlas"`` runs the xatlas baseline instead (in a subprocess).
     The output mesh keeps the input's vertex list exactly (order, count,
     values); UVs go to ``vt`` and ``f v/vt``. Nothing is written unless
-    everything succeeded; each file is written atomically.
+    everything succeeded; each file is written atomically. ``layout`` and ``heatmap`` are
+    image paths for the UV layout over the checker and over the per-face L2 stretch
+    (`uvtool.render.layout`), ``image_size`` pixels a side.
     """
     from .atlas.pipeline import MAX_STRETCH, build_atlas
     from .topology import check_disk
@@ -166,6 +168,11 @@ def unwrap_file(inp, out, method=None, boundary="circle", iterations=None, repor
     for target in (out, report, chart_ids):
         if target is not None:
             check_output_path(target)
+    for target in (layout, heatmap):
+        if target is not None:
+            from .io.image import check_image_path
+
+            check_image_path(target)
     max_stretch = MAX_STRETCH if max_stretch is None else float(max_stretch)
     clock = _Clock()
     mesh = read_mesh(inp)
@@ -281,6 +288,15 @@ def unwrap_file(inp, out, method=None, boundary="circle", iterations=None, repor
 
         write_lines(chart_ids, (np.zeros(len(F_all), dtype=np.int64) if mode == "disk" else labels).tolist())
     clock.lap("write")
+    images = {}
+    for target, background in ((layout, "checker"), (heatmap, "heatmap")):
+        if target is not None:
+            from .images import layout_arrays_to_file
+
+            info = layout_arrays_to_file(target, mesh.V, F_all, UV, FUV, size=image_size, background=background)
+            images["layout" if background == "checker" else "heatmap"] = dict(info, path=str(target))
+    if images:
+        clock.lap("images")
     rep = {
         "uvtool_version": __version__,
         "command": "unwrap",
@@ -303,6 +319,7 @@ def unwrap_file(inp, out, method=None, boundary="circle", iterations=None, repor
         "guarantees": guarantees,
         "metrics": dict(metrics, overlapping_pixels=pixel["overlapping_pixels"], utilization=pixel["utilization"]),
         "method_info": _jsonable(method_info),
+        "images": _jsonable(images),
         "timings": dict(clock.stages, total=round(sum(clock.stages.values()), 6)),
     }
     if report:

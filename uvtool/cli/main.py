@@ -14,6 +14,9 @@ COMMANDS = {
     "unwrap": "uvtool.cli.unwrap:unwrap",
     "stats": "uvtool.cli.stats:stats",
     "compare": "uvtool.cli.compare:compare",
+    "checker-render": "uvtool.cli.render:checker_render",
+    "checker-texture": "uvtool.cli.render:checker_texture",
+    "layout": "uvtool.cli.render:layout",
 }
 
 

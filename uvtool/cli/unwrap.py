@@ -41,10 +41,16 @@ def _method_names():
               help="Maximum iterations of iterative methods (arap, slim, scp).")
 @click.option("--chart-ids", type=click.Path(dir_okay=False), default=None, metavar="TXT",
               help="Also write the chart id of every output face, one per line.")
+@click.option("--layout", type=click.Path(dir_okay=False), default=None, metavar="IMAGE",
+              help="Also write the UV layout over the checker (PNG, JPEG, TIFF or EXR).")
+@click.option("--heatmap", type=click.Path(dir_okay=False), default=None, metavar="IMAGE",
+              help="Also write the UV layout coloured by per-face L2 stretch, with a colour bar.")
+@click.option("--image-size", type=click.IntRange(8, 16384), default=1024, show_default=True,
+              help="Side of the --layout and --heatmap images in pixels.")
 @report_option()
 @click.option("--json", "as_json", is_flag=True, help="Print the report as JSON on stdout.")
 def unwrap(input_path, output, method, atlas, max_stretch, max_charts, resolution, padding, texels_per_unit,
-           boundary, iterations, chart_ids, report, as_json):
+           boundary, iterations, chart_ids, layout, heatmap, image_size, report, as_json):
     """Flatten any mesh into [0,1]^2: one chart for a disk, else a packed atlas.
 
     The output keeps the input's vertices exactly (order, count, values); UVs
@@ -57,13 +63,15 @@ def unwrap(input_path, output, method, atlas, max_stretch, max_charts, resolutio
 
     from ..unwrap import unwrap_file
 
-    for extra in (report, chart_ids):
-        if extra and os.path.abspath(extra) == os.path.abspath(output):
-            raise click.UsageError("--report/--chart-ids must not be the output mesh")
+    extras = [e for e in (report, chart_ids, layout, heatmap) if e]
+    if os.path.abspath(output) in {os.path.abspath(e) for e in extras} or \
+            len({os.path.abspath(e) for e in extras}) < len(extras):
+        raise click.UsageError("--report, --chart-ids, --layout, --heatmap and the output must be different files")
 
     rep = unwrap_file(input_path, output, method=method, boundary=boundary, iterations=iterations, report=report,
                       atlas=atlas, max_stretch=max_stretch, max_charts=max_charts, resolution=resolution,
-                      padding=padding, texels_per_unit=texels_per_unit, chart_ids=chart_ids)
+                      padding=padding, texels_per_unit=texels_per_unit, chart_ids=chart_ids, layout=layout,
+                      heatmap=heatmap, image_size=image_size)
     for r in rep["repairs"]:
         log.warning("%s: repaired: %s (%d)", input_path, r["detail"], r["count"])
     for n in rep["notes"]:

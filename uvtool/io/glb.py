@@ -23,29 +23,15 @@ _LINEAR, _LINEAR_MIPMAP_LINEAR, _REPEAT = 9729, 9987, 10497
 
 
 def checker_texture(size=1024, squares=16):
-    """A checkerboard image, light and dark squares with a subtle darker grid.
-
-    Parameters
-    ----------
-    size : int
-        Image width and height in pixels.
-    squares : int
-        Squares along each side.
+    """The checkerboard of `uvtool.render.layout.checker_texture` (with lines), as uint8.
 
     Returns
     -------
     (size, size, 3) uint8
     """
-    light = np.array([235, 235, 228], dtype=np.uint8)
-    dark = np.array([214, 96, 40], dtype=np.uint8)
-    grid = np.array([150, 150, 150], dtype=np.uint8)
-    i = (np.arange(size) * squares) // size  # square index of each pixel row / column
-    img = np.where(((i[:, None] + i[None, :]) % 2 == 0)[..., None], light, dark)
-    # one-pixel lines where the square index changes (plus the image border)
-    edge = np.r_[True, i[1:] != i[:-1]]
-    lines = edge[:, None] | edge[None, :]
-    img[lines] = (0.6 * img[lines] + 0.4 * grid).astype(np.uint8)
-    return np.ascontiguousarray(img)
+    from ..render.layout import checker_texture as _checker
+
+    return np.ascontiguousarray(np.rint(_checker(size, squares, lines=True) * 255).astype(np.uint8))
 
 
 def _png(image):

@@ -176,6 +176,49 @@ def _charts_with_self_overlap(UV, FUV, labels, nc):
     return int(len(np.unique(c[i[hit]])))
 
 
+def _orientation(V, F, UV, FUV, degenerate_tol):
+    """Charts, chart-relative signed UV areas and flips (see `atlas_metrics`), on a unit-size copy."""
+    m = len(F)
+    fa, fb, consistent = _uv_edge_pairs(FUV)
+    _, labels = connected_components(_face_graph(m, fa, fb), directed=False)
+    labels = _labels_by_lowest_face(labels)
+    p, nc, nonorientable = _chart_parity(m, labels, fa, fb, consistent)
+
+    Vu, extent = _unit(V)
+    a3 = doublearea(Vu, F) / 2
+    agree = np.bincount(labels, weights=a3 * (p > 0), minlength=nc)
+    ref = np.where(agree >= np.bincount(labels, weights=a3, minlength=nc) - agree, 1, -1)
+    a = p * ref[labels] * signed_doublearea_2d(UV, FUV) / 2
+    total = np.bincount(labels, weights=a, minlength=nc)
+    valid = (a3 > degenerate_tol * a3.max(initial=0.0)) & (np.abs(a) > degenerate_tol * np.abs(a).max(initial=0.0))
+    flipped = valid & (a * total[labels] < 0)
+
+    return labels, nc, nonorientable, total, flipped, a3, Vu, extent
+
+
+def flipped_faces(V, F, UV, FUV=None, degenerate_tol=1e-12):
+    """Faces whose UV image is flipped relative to their chart (as counted by `atlas_metrics`).
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+    UV : (k, 2) float64
+    FUV : (m, 3) int64, optional
+
+    Returns
+    -------
+    flipped : (m,) bool
+    labels : (m,) int64
+        Chart of each face (as `chart_labels`).
+    """
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64)
+    FUV = F if FUV is None else np.asarray(FUV, dtype=np.int64)
+    labels, _, _, _, flipped, _, _, _ = _orientation(V, F, np.asarray(UV, dtype=np.float64), FUV, degenerate_tol)
+    return flipped, labels
+
+
 def atlas_metrics(V, F, UV, FUV=None, degenerate_tol=1e-12):
     """Chart-level metrics of a UV atlas, with all of :func:`distortion_metrics`, as a JSON-ready dict.
 
@@ -224,20 +267,7 @@ def atlas_metrics(V, F, UV, FUV=None, degenerate_tol=1e-12):
     out = distortion_metrics(V, F, UV, FUV, degenerate_tol=degenerate_tol)
     out["flipped_file_winding"] = out.pop("flipped")
 
-    fa, fb, consistent = _uv_edge_pairs(FUV)
-    _, labels = connected_components(_face_graph(m, fa, fb), directed=False)
-    labels = _labels_by_lowest_face(labels)
-    p, nc, nonorientable = _chart_parity(m, labels, fa, fb, consistent)
-
-    # areas on a unit-size copy (any coordinate range), lengths scaled back
-    Vu, extent = _unit(V)
-    a3 = doublearea(Vu, F) / 2
-    agree = np.bincount(labels, weights=a3 * (p > 0), minlength=nc)
-    ref = np.where(agree >= np.bincount(labels, weights=a3, minlength=nc) - agree, 1, -1)
-    a = p * ref[labels] * signed_doublearea_2d(UV, FUV) / 2
-    total = np.bincount(labels, weights=a, minlength=nc)
-    valid = (a3 > degenerate_tol * a3.max(initial=0.0)) & (np.abs(a) > degenerate_tol * np.abs(a).max(initial=0.0))
-    flipped = valid & (a * total[labels] < 0)
+    labels, nc, nonorientable, total, flipped, a3, Vu, extent = _orientation(V, F, UV, FUV, degenerate_tol)
 
     E, seam = _seam_edges(F, FUV)
     seam_unit = float(np.linalg.norm(Vu[E[seam, 0]] - Vu[E[seam, 1]], axis=1).sum())

@@ -1,0 +1,281 @@
+"""3D renders of a mesh: checkerboard through its UVs, or faces coloured by a metric.
+
+One view: frame a camera (`camera.frame`), rasterize (`raster.rasterize`), interpolate UVs
+and normals perspective-correctly at every covered pixel centre, shade with a headlight
+(Lambert, two-sided: ``ambient + (1 - ambient) |n . l|`` with ``l`` the direction towards the
+camera, the same at every pixel). Anti-
+aliasing renders ``aa x aa`` samples per pixel and box-filters them. Several views are tiled
+into one image; a metric adds a colour bar (or a legend) on the right.
+"""
+
+import numpy as np
+
+from ..errors import InputError
+from ..metrics.faces import FACE_METRICS
+from ..operators.geometry import face_normals
+from .camera import GRID_VIEWS, frame, parse_view
+from .colors import (CHECKER_DARK, CHECKER_LIGHT, FLIP_COLOR, NAN_COLOR, OK_COLOR,
+                     apply_colormap, categorical_colors)
+from .draw import colorbar, downsample, draw_text, legend, tile
+from .raster import edge_setup, interpolate, rasterize
+
+
+def vertex_normals(V, F):
+    """Area-weighted vertex normals (n, 3), unit length (zero for unreferenced vertices)."""
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64)
+    N = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])  # length = twice the area
+    out = np.stack([np.bincount(F.ravel(), weights=np.repeat(N[:, d], 3), minlength=len(V))
+                    for d in range(3)], axis=1)
+    norm = np.linalg.norm(out, axis=1, keepdims=True)
+    return np.divide(out, norm, out=np.zeros_like(out), where=norm > 0)
+
+
+def checker_colors(uv, squares):
+    """Checkerboard colour at UV points (k, 2): light where floor(u n) + floor(v n) is even."""
+    cell = np.floor(np.asarray(uv, dtype=np.float64) * squares).astype(np.int64)
+    odd = ((cell[:, 0] + cell[:, 1]) & 1).astype(bool)
+    return np.where(odd[:, None], CHECKER_DARK.astype(np.float32), CHECKER_LIGHT.astype(np.float32))
+
+
+def face_colors(metric, V, F, UV, FUV, value_range=None):
+    """Face colours for a metric of `FACE_METRICS`, and what its colour bar or legend shows.
+
+    Flipped faces (relative to their chart) take `FLIP_COLOR` whatever the metric.
+
+    Returns
+    -------
+    colors : (m, 3) float64
+    key : dict
+        ``kind`` ("bar" or "legend"), and ``lo``, ``hi``, ``colormap``, ``label``,
+        ``clipped_low``, ``clipped_high`` (bar) or ``entries`` (legend), ``flipped`` (count).
+    """
+    if metric not in FACE_METRICS:
+        raise InputError(f"unknown metric {metric!r} (use one of {', '.join(FACE_METRICS)})")
+    spec = FACE_METRICS[metric]
+    F = np.asarray(F, dtype=np.int64)
+    FUV = F if FUV is None else np.asarray(FUV, dtype=np.int64)
+    flipped = FACE_METRICS["flips"].compute(V, F, UV, FUV) > 0
+    values = spec.compute(V, F, UV, FUV)
+    nflip = int(flipped.sum())
+    if metric == "flips":
+        colors = np.where(flipped[:, None], FLIP_COLOR, OK_COLOR)
+        key = {"kind": "legend", "entries": [(OK_COLOR, f"ok ({len(F) - nflip})"),
+                                             (FLIP_COLOR, f"flipped ({nflip})")]}
+    elif metric == "chart":
+        colors = categorical_colors(values.astype(np.int64))
+        nch = int(values.max()) + 1 if len(values) else 0
+        key = {"kind": "legend", "entries": [(colors[0] if len(colors) else NAN_COLOR, f"{nch} charts")]}
+    else:
+        lo, hi = spec.range(values) if value_range is None else (float(value_range[0]), float(value_range[1]))
+        if not hi > lo:
+            raise InputError(f"empty value range [{lo}, {hi}] for {metric}")
+        colors = apply_colormap(values, lo, hi, spec.colormap)
+        fin = values[np.isfinite(values)]
+        key = {"kind": "bar", "lo": lo, "hi": hi, "colormap": spec.colormap, "label": spec.label,
+               "clipped_low": bool(len(fin) and fin.min() < lo),
+               "clipped_high": bool(len(fin) and fin.max() > hi)}
+    if metric != "chart":
+        colors[flipped] = FLIP_COLOR
+        if nflip and key["kind"] == "bar":
+            key["entries"] = [(FLIP_COLOR, f"flipped ({nflip})")]
+    key["flipped"] = nflip
+    return colors, key
+
+
+def key_strip(key, height, width, background):
+    """The colour bar or legend of `face_colors`' key, as an image (height, width, 3)."""
+    if key["kind"] == "legend":
+        return legend(height, width, key["entries"], background)
+    bar_h = height if not key.get("entries") else int(height * 0.85)
+    img = colorbar(bar_h, width, key["lo"], key["hi"], key["colormap"], key["label"],
+                   key["clipped_low"], key["clipped_high"], background)
+    if bar_h < height:
+        img = np.concatenate([img, legend(height - bar_h, width, key["entries"], background)], axis=0)
+    return img
+
+
+def closed_orientation(V, F):
+    """+1 or -1 if the mesh is closed and consistently oriented (normals out / in), else None.
+
+    Closed and consistent: every directed edge appears once and its reverse once. The sign is
+    that of the enclosed volume.
+    """
+    F = np.asarray(F, dtype=np.int64)
+    if not len(F):
+        return None
+    n = int(F.max()) + 1
+    a = F.ravel()
+    b = F[:, [1, 2, 0]].ravel()
+    # undirected edge key, doubled, plus 1 where the face runs it from its lower vertex: sorted,
+    # a closed consistent surface gives exact pairs (2k, 2k + 1) of distinct edges
+    s = np.sort((np.minimum(a, b) * n + np.maximum(a, b)) * 2 + (a < b))
+    if len(s) % 2 or np.any(a == b):
+        return None
+    lo, hi = s[0::2], s[1::2]
+    if np.any(lo & 1) or np.any(hi != lo + 1) or np.any(lo[1:] == lo[:-1]):
+        return None
+    V = np.asarray(V, dtype=np.float64)
+    vol = np.einsum("fd,fd->f", V[F[:, 0]] - V.mean(axis=0), np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]))
+    total = vol.sum()
+    return None if total == 0 else (1 if total > 0 else -1)
+
+
+def render_view(V, F, width, height, view, UV=None, FUV=None, colors=None, checker=16, up="y",
+                ortho=False, fov=30.0, margin=0.05, background=(1.0, 1.0, 1.0), shading="smooth",
+                ambient=0.25, cull=None):
+    """One view, no anti-aliasing: an image and the face seen at each pixel.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+    width, height : int
+    view : (azimuth, elevation) in degrees
+    UV : (k, 2) float64, optional
+        Texture coordinates, per corner through `FUV` (defaults to F). Needed unless `colors`.
+    colors : (m, 3) float64, optional
+        Face colours; when given, the checkerboard is not drawn.
+    checker : float
+        Checker squares per unit of texture coordinate.
+    shading : {"smooth", "flat"}
+        Interpolated vertex normals, or face normals.
+    cull : {None, 1, -1}
+        Skip the faces turned away from the camera (for a closed, consistently oriented
+        mesh; -1 when its normals point inwards). See `closed_orientation`.
+
+    Returns
+    -------
+    image : (height, width, 3) float64
+    face : (height, width) int32
+        Face id per pixel, -1 for background.
+    """
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64)
+    cam = frame(V, width, height, view, up=up, ortho=ortho, fov=fov, margin=margin)
+    P, key, q = cam.project(V)
+    Fd = F
+    if cull is not None:
+        # a closed, consistently oriented surface: faces turned away are hidden anyway
+        Nf = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+        to_eye = -cam.forward if ortho else cam.eye - V[F[:, 0]]
+        Fd = np.where((cull * np.einsum("fd,fd->f", Nf, np.broadcast_to(to_eye, Nf.shape)) > 0)[:, None], F, 0)
+    setup = edge_setup(P, Fd)
+    face = rasterize(P, key, Fd, width, height, setup)
+    parts = []
+    if colors is None:
+        FUV = F if FUV is None else np.asarray(FUV, dtype=np.int64)
+        parts.append((np.asarray(UV, dtype=np.float32), FUV))
+    if shading != "flat":
+        parts.append((vertex_normals(V, F).astype(np.float32), F))
+    if parts:
+        pix, vals = interpolate(face, setup, lambda ids: q[F[ids]],
+                                lambda ids: np.concatenate([a[i[ids]] for a, i in parts], axis=2))
+    else:
+        pix = np.flatnonzero(face.ravel() >= 0)
+    f = face.ravel()[pix]
+    if colors is not None:
+        base = np.take(np.asarray(colors, dtype=np.float32), f, axis=0)
+    else:
+        base = checker_colors(vals[:, :2], checker)
+    n = np.take(face_normals(V, F).astype(np.float32), f, axis=0) if shading == "flat" else vals[:, -3:]
+    n /= np.maximum(np.sqrt(np.sum(n * n, axis=1, keepdims=True)), 1e-30)
+    # a directional headlight along the view axis: a face facing the camera is lit fully
+    lam = ambient + (1.0 - ambient) * np.abs(n @ (-cam.forward).astype(np.float32))
+    img = np.tile(np.asarray(background, dtype=np.float32), (height * width, 1))
+    img[pix] = base * lam[:, None]
+    return img.reshape(height, width, 3), face
+
+
+def _views(views):
+    out = []
+    for v in views or ("three-quarter",):
+        if isinstance(v, str) and v.strip().lower() == "grid":
+            out.extend((name, parse_view(name)) for name in GRID_VIEWS)
+        elif isinstance(v, str):
+            out.append((v, parse_view(v)))
+        else:
+            out.append((f"{v[0]:g},{v[1]:g}", (float(v[0]), float(v[1]))))
+    return out
+
+
+def render_mesh(V, F, UV=None, FUV=None, width=1024, height=1024, views=("three-quarter",),
+                color_by=None, value_range=None, checker=16, up="y", ortho=False, fov=30.0,
+                margin=0.05, background=(1.0, 1.0, 1.0), aa=2, shading="smooth", labels=None):
+    """A finished render: one view or a grid of views, anti-aliased, with a colour bar for a metric.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+    UV : (k, 2) float64, optional
+        Needed for the checkerboard and for every metric.
+    FUV : (m, 3) int64, optional
+    width, height : int
+        Size of the whole image in pixels.
+    views : sequence of str or (azimuth, elevation)
+        View names (`camera.VIEWS`, or "grid" for front, side, top, three-quarter) or angle
+        pairs; several are tiled in a near-square grid, each with its name.
+    color_by : str, optional
+        A key of `FACE_METRICS`: faces coloured by it (flipped faces in `FLIP_COLOR`) and a
+        colour bar or legend on the right.
+    value_range : (lo, hi), optional
+        Colour-bar range (default: the metric's).
+    checker : float
+        Squares per unit of texture coordinate.
+    aa : int
+        Samples per pixel along each axis (1: none).
+    labels : bool, optional
+        Caption each tile with its view (default: when there are several).
+
+    Returns
+    -------
+    image : (height, width, 3) float64
+    info : dict
+        ``views`` (names), ``covered_pixels`` (pixels showing the mesh, at output resolution,
+        over all tiles), and for a metric its key (range, clipping, flipped count).
+    """
+    if UV is None:
+        raise InputError("the mesh has no texture coordinates (run `uvtool unwrap` first)")
+    width, height, aa = int(width), int(height), int(aa)
+    if width < 8 or height < 8 or width > 16384 or height > 16384:
+        raise InputError(f"image size {width}x{height} out of range (8 to 16384 pixels a side)")
+    if not 1 <= aa <= 8:
+        raise InputError(f"anti-aliasing factor {aa} out of range (1 to 8)")
+    if not (np.isfinite(checker) and checker > 0):
+        raise InputError(f"checker squares must be positive, got {checker}")
+    named = _views(views)
+    bg = np.asarray(background, dtype=np.float64)
+    colors = key = None
+    if color_by is not None:
+        colors, key = face_colors(color_by, V, F, UV, FUV, value_range)
+    strip = max(64, width // 6) if key is not None else 0
+    cols = int(np.ceil(np.sqrt(len(named))))
+    rows = -(-len(named) // cols)
+    tw, th = (width - strip) // cols, height // rows
+    if tw < 8 or th < 8:
+        raise InputError(f"image size {width}x{height} too small for {len(named)} views")
+    tiles, covered = [], 0
+    show = len(named) > 1 if labels is None else labels
+    cull = closed_orientation(V, F)
+    for name, view in named:
+        img, face = render_view(V, F, tw * aa, th * aa, view, UV=UV, FUV=FUV, colors=colors,
+                                checker=checker, up=up, ortho=ortho, fov=fov, margin=margin,
+                                background=bg, shading=shading, cull=cull)
+        img = downsample(img, aa)
+        hit = (face >= 0)[:th * aa, :tw * aa].reshape(th, aa, tw, aa).any(axis=(1, 3))
+        covered += int(np.count_nonzero(hit))
+        if show:
+            draw_text(img, name, (6, 4), max(10, th // 24), color=1.0 - np.round(bg))
+        tiles.append(img)
+    out = np.empty((height, width, 3))
+    out[:] = bg
+    grid = tile(tiles, cols)
+    out[:grid.shape[0], :grid.shape[1]] = grid
+    if key is not None:
+        out[:, width - strip:] = key_strip(key, height, strip, bg)
+    info = {"views": [n for n, _ in named], "covered_pixels": covered}
+    if key is not None:
+        info["color_by"] = color_by
+        info.update({k: v for k, v in key.items() if k not in ("entries", "kind")})
+    return out, info
