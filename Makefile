@@ -24,6 +24,12 @@ demo: $(STAMP)
 	$(BIN)/uvtool checker-render out/torus-atlas.obj -o out/torus-render.png --size 800x600 --view grid
 	$(BIN)/uvtool unwrap sample_meshes/torus.obj -o out/torus-atlas.glb
 	$(BIN)/uvtool stats out/bumpy-disk-slim.obj
+	$(BIN)/uvtool unwrap sample_meshes/bar-straight.obj -o out/bar-uv.obj
+	$(BIN)/uvtool morph out/bar-uv.obj sample_meshes/bar-twisted.obj -o out/bar-morph --frames 5 --report out/bar-morph.json
+	$(BIN)/uvtool checker-render out/bar-morph/frame_0002.obj -o out/bar-morph-t05.png --size 600x400 --view 20,20
+	$(BIN)/uvtool deform out/bar-uv.obj -o out/bar-twist.obj --handles sample_meshes/bar-twist.json -m arap \
+		--report out/bar-twist.json
+	$(BIN)/uvtool checker-render out/bar-twist.obj -o out/bar-twist.png --size 600x400 --view 20,20
 	@echo "demo outputs written to out/"
 
 test: $(STAMP)

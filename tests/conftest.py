@@ -23,3 +23,12 @@ def shared_meshes(folder):
     if not d.is_dir():
         return []
     return sorted(p for p in d.iterdir() if p.suffix.lower() in {".obj", ".off", ".ply", ".stl", ".glb", ".gltf"})
+
+
+def run(capfd, *args):
+    """Run the CLI in-process: (exit code, stdout, stderr)."""
+    from uvtool.cli.main import main
+
+    code = main([os.fspath(a) for a in args])
+    out, err = capfd.readouterr()
+    return code, out, err

@@ -1,21 +1,13 @@
 """CLI of atlas mode: outputs (OBJ, PLY, GLB, chart ids), options, determinism, xatlas, compare."""
 
 import json
-import os
 
 import numpy as np
 import pytest
 
-from conftest import shared_mesh
-from uvtool.cli.main import main
+from conftest import run, shared_mesh
 from uvtool.io import read_mesh, write_obj
 from uvtool.synthetic import torus
-
-
-def run(capfd, *args):
-    code = main([os.fspath(a) for a in args])
-    out, err = capfd.readouterr()
-    return code, out, err
 
 
 @pytest.fixture

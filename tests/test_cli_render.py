@@ -6,18 +6,11 @@ import os
 import numpy as np
 import pytest
 
-from conftest import shared_mesh
-from uvtool.cli.main import main
+from conftest import run, shared_mesh
 from uvtool.io import write_obj
 from uvtool.io.image import read_image, to_uint8
 from uvtool.render.layout import checker_texture
 from uvtool.synthetic import torus
-
-
-def run(capfd, *args):
-    code = main([os.fspath(a) for a in args])
-    out, err = capfd.readouterr()
-    return code, out, err
 
 
 @pytest.fixture

@@ -17,6 +17,8 @@ COMMANDS = {
     "checker-render": "uvtool.cli.render:checker_render",
     "checker-texture": "uvtool.cli.render:checker_texture",
     "layout": "uvtool.cli.render:layout",
+    "morph": "uvtool.cli.morph:morph",
+    "deform": "uvtool.cli.deform:deform",
 }
 
 

@@ -1,0 +1,65 @@
+"""`uvtool morph`."""
+
+import json
+import logging
+
+import click
+
+log = logging.getLogger("uvtool")
+
+METHODS = ("linear", "poisson", "shells")  # keys of uvtool.morph.registry.MORPH_METHODS
+
+
+def _floats(ctx, param, value):
+    if value is None:
+        return None
+    try:
+        return [float(v) for v in value.replace(" ", ",").split(",") if v]
+    except ValueError:
+        raise click.BadParameter(f"{value!r}: use comma-separated numbers, e.g. 0.25,0.5,1.5") from None
+
+
+@click.command()
+@click.argument("keys", nargs=-1, required=True, type=click.Path(dir_okay=False), metavar="A B [C ...]")
+@click.option("-o", "--output", required=True, type=click.Path(file_okay=False), metavar="OUTDIR",
+              help="Folder of the frames (created if missing): PREFIX_0000.obj, ...")
+@click.option("-m", "--method", type=click.Choice(METHODS), default="poisson", show_default=True,
+              help="linear: vertex blending; poisson: per-triangle rotations and stretches with Poisson "
+                   "reconstruction (Xu et al. 2005); shells: blended lengths, dihedral angles and areas "
+                   "under the discrete shell energy (Winkler et al. 2010).")
+@click.option("--frames", type=click.IntRange(1, 100000), default=None,
+              help="Frames evenly spaced from the first key to the last [default: quarter steps].")
+@click.option("--t", "times", callback=_floats, default=None, metavar="T1,T2,...",
+              help="Path parameters of the frames: key k at t = k; up to one key interval past either "
+                   "end extrapolates (e.g. 1.5 exaggerates the second of two keys).")
+@click.option("--weights", callback=_floats, default=None, metavar="W1,W2,...",
+              help="One frame with fixed blend weights over the keys (summing to 1).")
+@click.option("--path", type=click.Choice(["linear", "smooth"]), default="linear", show_default=True,
+              help="With more than two keys: piecewise between consecutive keys, or a Catmull-Rom "
+                   "curve through all of them.")
+@click.option("--format", "fmt", type=click.Choice(["obj", "ply"]), default="obj", show_default=True)
+@click.option("--prefix", default="frame", show_default=True, help="File name prefix of the frames.")
+@click.option("--shell-lambda", type=click.FloatRange(0, min_open=True), default=1.0, show_default=True,
+              help="shells: weight of the membrane terms (lengths, areas) against bending.")
+@click.option("--iterations", type=click.IntRange(1, 1000), default=50, show_default=True,
+              help="shells: Gauss-Newton iterations at most per frame.")
+@click.option("--report", type=click.Path(dir_okay=False), default=None, metavar="JSON",
+              help="Also write a JSON report (per frame: t, weights, volume and area ratios).")
+@click.option("--json", "as_json", is_flag=True, help="Print the report as JSON on stdout.")
+def morph(keys, output, method, frames, times, weights, path, fmt, prefix, shell_lambda, iterations, report,
+          as_json):
+    """Interpolate between poses of one mesh (same vertices and faces) and write the frames.
+
+    Frames keep the first key's vertex order, faces and UVs."""
+    from ..morph.job import morph_files
+
+    if len(keys) < 2:
+        raise click.UsageError("morph needs at least two keys")
+    opts = {"lam": shell_lambda, "iterations": iterations} if method == "shells" else {}
+    rep = morph_files(list(keys), output, frames=frames, times=times, weights=weights, method=method, path=path,
+                      fmt=fmt, prefix=prefix, report=report, options=opts)
+    for fr in rep["frames"]:
+        log.info("%s: t=%s volume ratio %s", fr["file"], fr["t"],
+                 ", ".join(f"{r:.3f}" for r in fr["volume_ratio"] if r is not None))
+    if as_json:
+        click.echo(json.dumps(rep, indent=2, sort_keys=True))

@@ -1,0 +1,195 @@
+"""Shape interpolation methods. Each takes the keys once and then makes any number of frames.
+
+A method is a class with ``__init__(self, keys, F, **options)`` (keys: list of (n, 3) arrays,
+the poses; F: (m, 3) faces shared by all) and ``frame(self, w) -> (V (n, 3), info dict)`` for
+blend weights ``w`` (K,) summing to 1 (`common.path_weights` gives them along a path).
+They are registered in `uvtool.morph.registry`.
+
+* `LinearMorph`: ``x = sum_k w_k x_k``, the baseline (shape keys).
+* `PoissonMorph` (Xu, Zhang, Wang and Bao 2005): per triangle the linear map ``H_k`` taking
+  it (and its unit normal) in the first key to key k, ``H_k = R_k S_k`` (polar
+  decomposition), rotations as rotation vectors with the 2 pi k branches made consistent
+  over the face graph, then ``H(w) = exp(sum w_k log R_k) (sum w_k S_k)``: for two keys and
+  ``w = (1 - t, t)`` exactly the notes' ``R(t) ((1 - t) I + t S)``, the rotation interpolated
+  about its axis. The surface is the Poisson reconstruction ``S x = G^T M g(w)`` on the first
+  key (S = G^T M G the cotangent stiffness), one factorization for every frame; the
+  translation of each connected piece is fixed by blending its area-weighted centroid.
+* `ShellMorph` (Winkler et al. 2010; Froehlich and Botsch 2011): edge lengths, dihedral
+  angles and face areas blended with the same weights (so extrapolated for t outside the
+  keys), and the shape that best matches them under the discrete shell energy
+  ``E_F + lambda (E_L + E_A)`` (`uvtool.energies.shell`), found by Gauss-Newton with a line
+  search from the `PoissonMorph` frame, which also gives its placement (a rigid alignment to
+  it at the end, since the energy does not see rigid motions).
+"""
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+from ..energies.shell import ShellTargets, minimize_shell, shell_quantities, shell_topology
+from ..errors import ProcessingError
+from ..geometry.rotations import consistent_branches, polar, rotation_exp, rotation_log
+from ..operators.gradient import gradient
+from ..solvers import FixedSolver
+
+
+class LinearMorph:
+    """Linear blending of vertex positions."""
+
+    def __init__(self, keys, F, **options):
+        self.X = np.stack([np.asarray(V, dtype=np.float64) for V in keys])
+
+    def frame(self, w):
+        return np.einsum("k,knd->nd", np.asarray(w, dtype=np.float64), self.X), {}
+
+
+def _face_frames(V, F):
+    """Per face the matrix [v1 - v0, v2 - v0, unit normal] (m, 3, 3), columns as vectors."""
+    e1 = V[F[:, 1]] - V[F[:, 0]]
+    e2 = V[F[:, 2]] - V[F[:, 0]]
+    n = np.cross(e1, e2)
+    nn = np.linalg.norm(n, axis=1, keepdims=True)
+    n = np.divide(n, nn, out=np.zeros_like(n), where=nn > 0)
+    return np.stack([e1, e2, n], axis=2), nn[:, 0]
+
+
+def _face_adjacency(F):
+    """Faces sharing an edge, as a symmetric sparse (m, m) matrix."""
+    m = len(F)
+    a = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    key = np.minimum(a[:, 0], a[:, 1]) * (int(F.max()) + 1) + np.maximum(a[:, 0], a[:, 1])
+    face = np.tile(np.arange(m), 3)
+    order = np.argsort(key, kind="stable")
+    key, face = key[order], face[order]
+    same = np.flatnonzero(key[1:] == key[:-1])
+    A = sp.coo_matrix((np.ones(len(same)), (face[same], face[same + 1])), shape=(m, m))
+    return (A + A.T).tocsr()
+
+
+class PoissonMorph:
+    """Per-triangle interpolation of rotations and stretches, Poisson reconstruction."""
+
+    def __init__(self, keys, F, **options):
+        X = [np.asarray(V, dtype=np.float64) for V in keys]
+        F = np.asarray(F, dtype=np.int64)
+        self.F, self.n = F, len(X[0])
+        W0, dbl = _face_frames(X[0], F)
+        good = dbl > 1e-14 * max(dbl.max(initial=0.0), 1e-300)
+        W0inv = np.tile(np.eye(3), (len(F), 1, 1))
+        W0inv[good] = np.linalg.inv(W0[good])
+        adj = _face_adjacency(F)
+        self.logR, self.S = [], []
+        prev = None
+        for Xk in X:
+            Wk, _ = _face_frames(Xk, F)
+            H = np.einsum("mij,mjk->mik", Wk, W0inv)
+            H[~good] = np.eye(3)
+            R, S = polar(H)
+            w = consistent_branches(rotation_log(R), adj, prior=prev)
+            self.logR.append(w)
+            self.S.append(S)
+            prev = w
+        self.logR = np.stack(self.logR)
+        self.S = np.stack(self.S)
+        # Poisson system on the first key, pinned at one vertex per connected piece
+        self.G = gradient(X[0], F, self.n)
+        self.area = 0.5 * dbl
+        Mg = sp.diags(np.tile(self.area, 3))
+        self.GtM = (self.G.T @ Mg).tocsr()
+        L = (self.GtM @ self.G).tocsr()
+        used = np.zeros(self.n, dtype=bool)
+        used[F.ravel()] = True
+        ncomp, comp = connected_components(_vertex_graph(F, self.n), directed=False)
+        self.comp = comp
+        first = np.full(ncomp, -1)
+        order = np.argsort(comp, kind="stable")
+        starts = np.r_[True, comp[order][1:] != comp[order][:-1]]
+        first[comp[order][starts]] = order[starts]
+        self.pins = np.unique(np.r_[first[comp[used]], np.flatnonzero(~used)])
+        try:
+            self.solver = FixedSolver(L, self.pins)
+        except Exception as exc:  # degenerate geometry
+            raise ProcessingError(f"the Poisson system could not be factored: {exc}") from None
+        # area-weighted centroid of each piece in each key
+        fc = comp[F[:, 0]]
+        wsum = np.bincount(fc, weights=self.area, minlength=ncomp)
+        self.centroid = np.stack([
+            np.stack([np.bincount(fc, weights=self.area * Xk[F].mean(axis=1)[:, d], minlength=ncomp)
+                      for d in range(3)], axis=1) / np.maximum(wsum, 1e-300)[:, None] for Xk in X])
+        self.used = used
+        self.X = np.stack(X)
+        self.ncomp = ncomp
+
+    def frame(self, w):
+        w = np.asarray(w, dtype=np.float64)
+        R = rotation_exp(np.einsum("k,kmd->md", w, self.logR))
+        S = np.einsum("k,kmij->mij", w, self.S)
+        H = np.einsum("mij,mjk->mik", R, S)
+        m = len(self.F)
+        # target gradient of coordinate c on face f: row c of H (G's rows are d m + f)
+        g = H.transpose(2, 0, 1).reshape(3 * m, 3)
+        x = self.solver.solve(np.zeros((len(self.pins), 3)), c=-(self.GtM @ g))
+        # translation of each piece: its blended area-weighted centroid
+        F = self.F
+        fc = self.comp[F[:, 0]]
+        wsum = np.bincount(fc, weights=self.area, minlength=self.ncomp)
+        cur = np.stack([np.bincount(fc, weights=self.area * x[F].mean(axis=1)[:, d], minlength=self.ncomp)
+                        for d in range(3)], axis=1) / np.maximum(wsum, 1e-300)[:, None]
+        target = np.einsum("k,kcd->cd", w, self.centroid)
+        x = x + (target - cur)[self.comp]
+        # vertices no face uses follow the keys linearly
+        x[~self.used] = np.einsum("k,knd->nd", w, self.X)[~self.used]
+        return x, {}
+
+
+def _vertex_graph(F, n):
+    r = np.concatenate([F[:, 0], F[:, 1], F[:, 2]])
+    c = np.concatenate([F[:, 1], F[:, 2], F[:, 0]])
+    return sp.coo_matrix((np.ones(len(r)), (r, c)), shape=(n, n)).tocsr()
+
+
+def _rigid_align(X, Y, w):
+    """Rotation and translation moving X onto Y (weighted Kabsch): returns the moved X."""
+    w = w / w.sum()
+    cx, cy = w @ X, w @ Y
+    H = (X - cx).T @ ((Y - cy) * w[:, None])
+    U, _, Vt = np.linalg.svd(H)
+    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T)) or 1.0])
+    R = Vt.T @ D @ U.T
+    return (X - cx) @ R.T + cy
+
+
+class ShellMorph:
+    """Blended lengths, dihedral angles and areas; discrete shell energy minimized by Gauss-Newton."""
+
+    def __init__(self, keys, F, lam=1.0, iterations=50, tol=1e-6, **options):
+        self.poisson = PoissonMorph(keys, F)
+        F = np.asarray(F, dtype=np.int64)
+        self.F = F
+        X = [np.asarray(V, dtype=np.float64) for V in keys]
+        self.topo = shell_topology(F, len(X[0]))
+        q = [shell_quantities(Xk, self.topo) for Xk in X]
+        self.L = np.stack([a[0] for a in q])
+        self.T = np.stack([a[1] for a in q])
+        self.A = np.stack([a[2] for a in q])
+        # dihedral angles near +-pi would wrap between keys: blend the branch nearest the first key's
+        self.T = self.T[0] + (self.T - self.T[0] + np.pi) % (2 * np.pi) - np.pi
+        # work at unit mean edge length so that lambda weighs strains, whatever the units
+        self.unit = float(self.L[0].mean()) if len(self.L[0]) else 1.0
+        self.lam, self.iterations, self.tol = float(lam), int(iterations), float(tol)
+        self.mass = np.zeros(len(X[0]))
+        np.add.at(self.mass, F.ravel(), np.repeat(self.poisson.area, 3))
+
+    def frame(self, w):
+        w = np.asarray(w, dtype=np.float64)
+        start, _ = self.poisson.frame(w)
+        u = self.unit
+        # extrapolated lengths and areas stay above a tenth of their smallest key value
+        tg = ShellTargets(lengths=np.maximum(w @ self.L, 0.1 * self.L.min(axis=0)) / u, angles=w @ self.T,
+                          areas=np.maximum(w @ self.A, 0.1 * self.A.min(axis=0)) / u ** 2, lam=self.lam)
+        V, info = minimize_shell(start / u, self.topo, tg, iterations=self.iterations, tol=self.tol)
+        V = V * u
+        used = self.mass > 0
+        V[used] = _rigid_align(V[used], start[used], self.mass[used])
+        V[~used] = start[~used]
+        return V, {"shell": info}
