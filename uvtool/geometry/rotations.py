@@ -7,7 +7,7 @@ which is what lets an interpolation turn by more than 180 degrees.
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import breadth_first_order, connected_components
+from scipy.sparse.csgraph import connected_components
 
 
 def polar(H):
@@ -112,11 +112,14 @@ def nearest_branch(W, ref):
 def consistent_branches(W, adjacency, prior=None):
     """Choose the 2 pi k branch of every face's rotation so that neighbours agree.
 
-    The faces are visited breadth-first over the face graph from one seed per connected
-    component: the face turned least (or, with `prior`, the one closest to its prior);
-    each face takes the branch nearest to its parent's chosen vector. A part that turned
-    by more than 180 degrees then gets angles beyond pi, as it actually moved, instead of
-    the short way round triangle by triangle.
+    The faces are fixed one at a time in the order of Prim's algorithm on the face graph,
+    from one seed per connected component (the face turned least, or with `prior` the one
+    closest to its prior): the next face is always the unfixed neighbour of a fixed face
+    whose best branch is closest to that face's vector, and it takes that branch. Smooth
+    regions are resolved first, so where branches must disagree (a rotation field that
+    cannot be lifted continuously around some loop) the seam falls where the rotation
+    changes fastest. A part that turned by more than 180 degrees gets angles beyond pi, as
+    it actually moved, instead of the short way round triangle by triangle.
 
     Parameters
     ----------
@@ -131,31 +134,53 @@ def consistent_branches(W, adjacency, prior=None):
     -------
     (m, 3) float64
     """
+    import heapq
+    import math
+
     W = np.asarray(W, dtype=np.float64)
     m = len(W)
-    out = W.copy()
     ncomp, labels = connected_components(adjacency, directed=False)
     theta = np.linalg.norm(W, axis=1) if prior is None else np.linalg.norm(W - prior, axis=1)
-    # a virtual root joined to each component's seed: one BFS for the whole mesh
     order = np.lexsort((theta, labels))
     first = np.r_[True, labels[order][1:] != labels[order][:-1]]
     seeds = order[first]
-    if prior is not None:
-        out[seeds] = nearest_branch(W[seeds], prior[seeds])
     A = sp.csr_matrix(adjacency)
-    root = sp.csr_matrix((np.ones(len(seeds)), (np.full(len(seeds), m), seeds)), shape=(m + 1, m + 1))
-    G = sp.bmat([[A, None], [None, sp.csr_matrix((1, 1))]]).tocsr() + root + root.T
-    bfs, pred = breadth_first_order(G, m, directed=False, return_predecessors=True)
-    bfs = bfs[1:]  # without the root
-    # depth in the tree by pointer jumping, then level by level (a parent's level is done first)
-    anc = np.append(pred[:m], m).astype(np.int64)
-    anc[anc < 0] = m
-    depth = np.ones(m + 1, dtype=np.int64)
-    depth[m] = 0
-    while np.any(anc[:m] != m):
-        depth, anc = depth + depth[anc], anc[anc]
-    lev = depth[bfs]
-    for d in range(2, int(lev.max(initial=1)) + 1):
-        v = bfs[lev == d]
-        out[v] = nearest_branch(W[v], out[pred[v]])
-    return out
+    indptr, indices = A.indptr, A.indices
+    # plain Python floats: per-face work on 3-vectors is far cheaper than numpy calls
+    w = W.tolist()
+    th = np.linalg.norm(W, axis=1).tolist()
+    out = [None] * m
+    twopi = 2 * math.pi
+
+    def branch(f, ref):
+        t = th[f]
+        if t > 0:
+            a = [c / t for c in w[f]]
+        else:
+            nr = math.sqrt(ref[0] ** 2 + ref[1] ** 2 + ref[2] ** 2)
+            if nr == 0:
+                return [0.0, 0.0, 0.0]
+            a = [c / nr for c in ref]
+        k = round((a[0] * ref[0] + a[1] * ref[1] + a[2] * ref[2] - t) / twopi)
+        s = t + twopi * k
+        return [a[0] * s, a[1] * s, a[2] * s]
+
+    def push(heap, f):
+        of = out[f]
+        for g in indices[indptr[f]:indptr[f + 1]].tolist():
+            if out[g] is None:
+                b = branch(g, of)
+                d = (b[0] - of[0]) ** 2 + (b[1] - of[1]) ** 2 + (b[2] - of[2]) ** 2
+                heapq.heappush(heap, (d, g, f))
+
+    for s0 in seeds.tolist():
+        out[s0] = branch(s0, prior[s0].tolist()) if prior is not None else list(w[s0])
+        heap = []
+        push(heap, s0)
+        while heap:
+            _, g, f = heapq.heappop(heap)
+            if out[g] is not None:
+                continue
+            out[g] = branch(g, out[f])
+            push(heap, g)
+    return np.array(out, dtype=np.float64).reshape(m, 3)
