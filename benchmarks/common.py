@@ -1,5 +1,6 @@
 """Helpers shared by the benchmark scripts: timing, machine description, markdown tables."""
 
+import sys
 import datetime
 import os
 import pathlib
@@ -183,3 +184,12 @@ def free_block(Q, known):
     unknown = np.flatnonzero(mask)
     Qu = Q[unknown]
     return Qu[:, unknown], Qu[:, known], unknown
+
+
+def pick(arg, allowed, what):
+    """The comma-separated names in `arg` (all of `allowed` when empty); exits on an unknown one."""
+    names = arg.split(",") if arg else list(allowed)
+    bad = [n for n in names if n not in allowed]
+    if bad:
+        sys.exit(f"unknown {what}(s) {', '.join(bad)} (use {', '.join(allowed)})")
+    return names

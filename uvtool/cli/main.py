@@ -19,6 +19,7 @@ COMMANDS = {
     "layout": "uvtool.cli.render:layout",
     "morph": "uvtool.cli.morph:morph",
     "deform": "uvtool.cli.deform:deform",
+    "batch": "uvtool.cli.batch:batch",
 }
 
 
@@ -43,7 +44,7 @@ class LazyGroup(click.Group):
 @click.option("-q", "--quiet", count=True, help="Less log output on stderr (repeatable).")
 @click.pass_context
 def cli(ctx, verbose, quiet):
-    """Batch UV unwrapping of triangle meshes.
+    """UV unwrapping, shape interpolation and deformation of triangle meshes, with images.
 
     Exit codes: 0 success; 1 processing failed; 2 usage or input error
     (unreadable or invalid file, unsupported topology). Errors are one line on
@@ -60,7 +61,9 @@ def main(argv=None):
     from ..errors import UvtoolError
 
     try:
-        cli.main(args=argv, prog_name="uvtool", standalone_mode=False)
+        rv = cli.main(args=argv, prog_name="uvtool", standalone_mode=False)
+        if isinstance(rv, int) and not isinstance(rv, bool):  # ctx.exit(code) in a command
+            return _exit(rv)
     except click.exceptions.Exit as exc:
         return _exit(exc.exit_code)
     except click.UsageError as exc:  # one line, like every other error

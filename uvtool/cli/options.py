@@ -28,3 +28,36 @@ def output_option(exts):
 def report_option():
     return click.option("--report", type=click.Path(dir_okay=False), default=None, metavar="JSON",
                         help="Also write a JSON report (repairs, topology, metrics, timings).")
+
+
+class FaceProgress:
+    """A progress line on stderr for work counted in faces, shown only on a terminal.
+
+    A context manager yielding a callback ``progress(done)``, or None when stderr is not a
+    terminal or the command runs with ``-q``: silence in pipelines and logs.
+    """
+
+    def __init__(self, ctx, label):
+        import sys
+
+        root = ctx.find_root().obj or {}
+        self.enabled = sys.stderr.isatty() and root.get("verbose", 0) >= 0
+        self.label = label
+        self.shown = False
+        self.last = 0.0
+
+    def __enter__(self):
+        return self.update if self.enabled else None
+
+    def update(self, done):
+        import time
+
+        now = time.monotonic()
+        if now - self.last >= 0.1:  # at most ten redraws a second
+            click.echo(f"\r{self.label}: {int(done):,} faces in accepted charts", err=True, nl=False)
+            self.shown, self.last = True, now
+
+    def __exit__(self, *exc):
+        if self.shown:
+            click.echo("", err=True)
+        return False

@@ -68,10 +68,14 @@ def unwrap(input_path, output, method, atlas, max_stretch, max_charts, resolutio
             len({os.path.abspath(e) for e in extras}) < len(extras):
         raise click.UsageError("--report, --chart-ids, --layout, --heatmap and the output must be different files")
 
-    rep = unwrap_file(input_path, output, method=method, boundary=boundary, iterations=iterations, report=report,
-                      atlas=atlas, max_stretch=max_stretch, max_charts=max_charts, resolution=resolution,
-                      padding=padding, texels_per_unit=texels_per_unit, chart_ids=chart_ids, layout=layout,
-                      heatmap=heatmap, image_size=image_size)
+    from .options import FaceProgress
+
+    with FaceProgress(click.get_current_context(), f"unwrap {os.path.basename(input_path)}") as progress:
+        rep = unwrap_file(input_path, output, method=method, boundary=boundary, iterations=iterations,
+                          report=report, atlas=atlas, max_stretch=max_stretch, max_charts=max_charts,
+                          resolution=resolution, padding=padding, texels_per_unit=texels_per_unit,
+                          chart_ids=chart_ids, layout=layout, heatmap=heatmap, image_size=image_size,
+                          progress=progress)
     for r in rep["repairs"]:
         log.warning("%s: repaired: %s (%d)", input_path, r["detail"], r["count"])
     for n in rep["notes"]:

@@ -200,7 +200,8 @@ class Arap:
             R = self.rotations(X)
             X = _solve(self.factor, self.ids, targets, self.weight, len(self.V), c=-self.rhs(R))
             e = self.energy(X, R)
-            if prev is not None and prev - e <= self.tol * max(prev, 1e-300):
+            # negative cotangent weights (obtuse triangles) can make E negative: compare magnitudes
+            if prev is not None and abs(prev - e) <= self.tol * max(abs(prev), 1e-300):
                 break
             prev = e
         return X, {"arap": {"iterations": it, "energy": e}}

@@ -98,14 +98,17 @@ class PoissonMorph:
         self.GtM = (self.G.T @ Mg).tocsr()
         L = (self.GtM @ self.G).tocsr()
         used = np.zeros(self.n, dtype=bool)
-        used[F.ravel()] = True
-        ncomp, comp = connected_components(_vertex_graph(F, self.n), directed=False)
+        used[F[good].ravel()] = True
+        # a vertex touched only by degenerate faces has no stiffness: it follows the keys linearly
+        d = L.diagonal()
+        used &= d > 1e-14 * max(float(d.max(initial=0.0)), 1e-300)
+        # pieces connected through non-degenerate faces; one pin (its lowest used vertex) each
+        ncomp, comp = connected_components(_vertex_graph(F[good], self.n), directed=False)
         self.comp = comp
-        first = np.full(ncomp, -1)
-        order = np.argsort(comp, kind="stable")
-        starts = np.r_[True, comp[order][1:] != comp[order][:-1]]
-        first[comp[order][starts]] = order[starts]
-        self.pins = np.unique(np.r_[first[comp[used]], np.flatnonzero(~used)])
+        u = np.flatnonzero(used)
+        order = u[np.argsort(comp[u], kind="stable")]
+        starts = np.r_[True, comp[order][1:] != comp[order][:-1]] if len(order) else np.zeros(0, dtype=bool)
+        self.pins = np.unique(np.r_[order[starts], np.flatnonzero(~used)]).astype(np.int64)
         try:
             self.solver = FixedSolver(L, self.pins)
         except Exception as exc:  # degenerate geometry

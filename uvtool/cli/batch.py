@@ -1,0 +1,75 @@
+"""`uvtool batch`."""
+
+import json
+import logging
+import sys
+
+import click
+
+log = logging.getLogger("uvtool")
+
+COMMANDS = ("unwrap", "stats", "compare", "checker-render", "layout", "checker-texture", "morph", "deform")
+
+
+@click.command(context_settings={"ignore_unknown_options": True})
+@click.argument("command", type=click.Choice(COMMANDS))
+@click.argument("extra", nargs=-1, type=click.UNPROCESSED, metavar="[-- ARGS...]")
+@click.option("-g", "--glob", "patterns", multiple=True, metavar="PATTERN",
+              help="Input files (repeatable; ** recurses). Each file is one job.")
+@click.option("--manifest", type=click.Path(dir_okay=False), default=None, metavar="FILE",
+              help="Jobs, one per line: 'INPUT [OUTPUT] [ARGS...]' or JSON {\"inputs\": [...], \"output\": ..., "
+                   "\"args\": [...]}.")
+@click.option("-o", "--output", default=None, metavar="TEMPLATE",
+              help="Output path per input, e.g. 'out/{stem}-uv.obj' ({stem}, {name}, {dir}, {ext}, {index}).")
+@click.option("-j", "--jobs", type=click.IntRange(1, 256), default=1, show_default=True,
+              help="Worker processes.")
+@click.option("--timeout", type=click.FloatRange(0, min_open=True), default=None, metavar="SECONDS",
+              help="Kill a job that runs longer (it counts as failed).")
+@click.option("--report", type=click.Path(dir_okay=False), default=None, metavar="FILE",
+              help="Per-job results as JSON lines (in input order) and a last summary line.")
+@click.option("--force", is_flag=True, help="Run jobs whose outputs are newer than their inputs too.")
+@click.pass_context
+def batch(ctx, command, extra, patterns, manifest, output, jobs, timeout, report, force):
+    """Run COMMAND over many files: one isolated process per file, --jobs at a time.
+
+    Arguments after -- go to every job (templates filled), e.g.
+
+        uvtool batch unwrap -g 'meshes/*.obj' -o 'out/{stem}.obj' -j 2 -- --resolution 1024
+
+    A job whose outputs all exist and are newer than its inputs is skipped (as make does).
+    Exit code: 0 if every job succeeded or was skipped, 1 if any failed or timed out,
+    2 for a usage error.
+    """
+    from ..batch import jobs_from_globs, jobs_from_manifest, run_batch, summary
+    from ..io import write_lines
+
+    extra = [a for a in extra if a != "--"] if extra[:1] == ("--",) else list(extra)
+    if bool(patterns) == bool(manifest):
+        raise click.UsageError("give --glob patterns or a --manifest (one of them)")
+    job_list = (jobs_from_globs(command, patterns, output, extra) if patterns
+                else jobs_from_manifest(command, manifest, extra))
+    bar = None
+    quiet = (ctx.find_root().obj or {}).get("verbose", 0) < 0
+    if sys.stderr.isatty() and not quiet:
+        bar = click.progressbar(length=len(job_list), label=f"uvtool batch {command}", file=sys.stderr)
+        bar.__enter__()
+
+    def progress(rec):
+        if bar is not None:
+            bar.update(1)
+        if rec["status"] in ("failed", "timeout"):
+            log.warning("%s: %s", " ".join(rec["inputs"]) or "(no input)", rec.get("error", rec["status"]))
+
+    try:
+        records = run_batch(job_list, workers=jobs, timeout=timeout, force=force, progress=progress)
+    finally:
+        if bar is not None:
+            bar.__exit__(None, None, None)
+    summ = summary(records)
+    if report:
+        write_lines(report, [json.dumps(r, sort_keys=True) for r in records] +
+                    [json.dumps({"summary": summ}, sort_keys=True)])
+    click.echo(f"uvtool batch {command}: {summ['jobs']} jobs, {summ['ok']} ok, {summ['skipped']} skipped, "
+               f"{summ['failed']} failed, {summ['timeout']} timed out", err=True)
+    if summ["failed"] or summ["timeout"]:
+        ctx.exit(1)
