@@ -118,12 +118,26 @@ def _clear(code, err, outputs):
 
 
 COMMANDS = ["unwrap", "stats", "checker-render", "layout", "morph", "deform"]
+#: these start processes (xatlas, batch jobs): fewer examples
+SUBPROCESS_COMMANDS = ["compare", "batch"]
+SUBPROCESS_EXAMPLES = 15
 
 
 @pytest.mark.parametrize("command", COMMANDS)
 @_cfg
 @given(text=obj_text())
 def test_every_subcommand_on_random_meshes(capfd, command, text):
+    _fuzz_one(capfd, command, text)
+
+
+@pytest.mark.parametrize("command", SUBPROCESS_COMMANDS)
+@settings(_cfg, max_examples=SUBPROCESS_EXAMPLES)
+@given(text=obj_text())
+def test_subprocess_commands_on_random_meshes(capfd, command, text):
+    _fuzz_one(capfd, command, text)
+
+
+def _fuzz_one(capfd, command, text):
     if True:
         with tempfile.TemporaryDirectory() as d:
             p = os.path.join(d, "m.obj")
@@ -144,6 +158,12 @@ def test_every_subcommand_on_random_meshes(capfd, command, text):
             elif command == "morph":
                 outs = [os.path.join(d, "frames")]
                 args = ["morph", p, p, "-o", outs[0], "--frames", "2"]
+            elif command == "compare":  # runs xatlas too, in its own process
+                outs = [os.path.join(d, "c.json")]
+                args = ["compare", p, "--resolution", "64", "--padding", "1", "--json", outs[0], "--xatlas-timeout", "20"]
+            elif command == "batch":  # one job through the batch runner (a separate process)
+                outs = [os.path.join(d, "b.obj")]
+                args = ["batch", "unwrap", "-g", p, "-o", outs[0], "--", "--resolution", "64", "--padding", "1"]
             else:
                 h = os.path.join(d, "h.json")
                 with open(h, "w") as fh:
@@ -153,6 +173,11 @@ def test_every_subcommand_on_random_meshes(capfd, command, text):
                 args = ["deform", p, "-o", outs[0], "--handles", h, "-m", "bilaplacian"]
             code, out, err = _run(capfd, args)
             event(f"exit {code}")
+            if command == "batch":  # the job's own error is in the report; batch itself says "failed"
+                assert code in (0, 1) and "internal error" not in err and "Traceback" not in err, err
+                if code:
+                    assert not os.path.exists(outs[0])
+                return
             _clear(code, err, outs)
             if code == 0 and command == "stats":
                 json.loads(out)

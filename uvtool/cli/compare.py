@@ -35,6 +35,9 @@ def compare(input_path, resolution, padding, atlas, xatlas_timeout, json_path, m
     res = compare_file(input_path, resolution=resolution, padding=padding, atlas=atlas,
                        xatlas_timeout=xatlas_timeout)
     click.echo(format_text([res]))
+    ours = res["rows"][0]
+    if ours["error"]:  # nothing written when uvtool itself failed
+        raise InputError(ours["error"], input_path)
     if json_path:
         with atomic_write(json_path) as fh:
             json.dump(res, fh, indent=2, sort_keys=True)
@@ -42,6 +45,3 @@ def compare(input_path, resolution, padding, atlas, xatlas_timeout, json_path, m
     if md_path:
         with atomic_write(md_path) as fh:
             fh.write(format_markdown([res]))
-    ours = res["rows"][0]
-    if ours["error"]:
-        raise InputError(ours["error"], input_path)
