@@ -123,3 +123,23 @@ def test_example_makefile_runs_in_parallel_and_is_incremental(tmp_path):
     assert len(list((out / "bar-morph").glob("frame_*.obj"))) == 5 and (out / "bar-twist.obj").exists()
     again = subprocess.run(args, capture_output=True, text=True, env=env, timeout=300)
     assert again.returncode == 0 and "Nothing to be done" in again.stdout
+
+
+@pytest.mark.skipif(shutil.which("make") is None, reason="make not installed")
+def test_example_makefile_over_the_dirty_meshes_fails_only_where_expected(tmp_path):
+    dirty = SHARED_MESHES / "dirty"
+    if not dirty.is_dir():
+        pytest.skip("shared dirty meshes not available")
+    out = tmp_path / "out"
+    uvtool = tmp_path / "uvtool"
+    uvtool.write_text(f"#!/bin/sh\nexec {sys.executable} -m uvtool \"$@\"\n")
+    uvtool.chmod(0o755)
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    res = subprocess.run(["make", "-C", str(ROOT / "docs" / "examples"), "-k", "-j2", f"UVTOOL={uvtool}",
+                          f"OUT={out}", f"MESHES={dirty}", "unwrap"], capture_output=True, text=True, env=env,
+                         timeout=900)
+    names = sorted(p.stem for p in dirty.iterdir() if p.suffix in (".obj", ".off", ".ply", ".stl"))
+    made = sorted(p.name[:-len("-uv.obj")] for p in out.glob("*-uv.obj"))
+    assert res.returncode != 0 and sorted(set(names) - set(made)) == ["xatlas-zero_area_face"], res.stderr[-2000:]
+    assert "xatlas-zero_area_face.obj: no usable faces" in res.stderr
+    assert not list(out.glob(".*"))  # no temporary file left by the failed rule

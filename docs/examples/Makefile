@@ -2,6 +2,7 @@
 #
 #   make -C docs/examples -j2                        # sample_meshes/ -> docs/examples/out/
 #   make -C docs/examples -j2 MESHES=/path/to/assets OUT=/tmp/atlas UVTOOL=.venv/bin/uvtool
+#   make -C docs/examples -k -j2 MESHES=../../../shared/meshes/dirty   # -k: go on past bad files
 #
 # Every rule writes its target atomically (uvtool never leaves a partial file), so an
 # interrupted make resumes cleanly and `make -j` is safe; make skips what is up to date.
@@ -11,14 +12,17 @@ MESHES ?= ../../sample_meshes
 OUT    ?= out
 SIZE   ?= 256
 
-SRC     := $(wildcard $(MESHES)/*.obj)
-NAMES   := $(patsubst $(MESHES)/%.obj,%,$(SRC))
+SRC     := $(wildcard $(MESHES)/*.obj $(MESHES)/*.off $(MESHES)/*.ply $(MESHES)/*.stl)
+NAMES   := $(basename $(notdir $(SRC)))
 UV      := $(NAMES:%=$(OUT)/%-uv.obj)
 RENDERS := $(NAMES:%=$(OUT)/%-render.png)
 LAYOUTS := $(NAMES:%=$(OUT)/%-layout.png)
 
+# the morph and deform examples need the sample bar (sample_meshes/)
+BAR := $(wildcard $(MESHES)/bar-straight.obj)
+
 .PHONY: all unwrap render morph deform clean
-all: unwrap render morph deform
+all: unwrap render $(if $(BAR),morph deform)
 
 unwrap: $(UV)
 render: $(RENDERS) $(LAYOUTS)
@@ -26,9 +30,13 @@ render: $(RENDERS) $(LAYOUTS)
 $(OUT):
 	mkdir -p $@
 
-# unwrap every mesh (a disk gets one chart, anything else an atlas), with its JSON report
-$(OUT)/%-uv.obj: $(MESHES)/%.obj | $(OUT)
-	$(UVTOOL) -q unwrap $< -o $@ --report $(OUT)/$*-uv.json
+# unwrap every mesh (a disk gets one chart, anything else an atlas), with its JSON report;
+# one rule per input format, make picks the one whose source exists
+define unwrap_rule
+$(OUT)/%-uv.obj: $(MESHES)/%.$(1) | $(OUT)
+	$(UVTOOL) -q unwrap $$< -o $$@ --report $(OUT)/$$*-uv.json
+endef
+$(foreach ext,obj off ply stl,$(eval $(call unwrap_rule,$(ext))))
 
 # look at it: checkerboard render and UV layout
 $(OUT)/%-render.png: $(OUT)/%-uv.obj
