@@ -12,7 +12,11 @@ from conftest import ROOT
 
 
 def _sh_blocks(path):
-    return re.findall(r"```sh\n(.*?)```", path.read_text(), flags=re.S)
+    return _sh_blocks_text(path.read_text())
+
+
+def _sh_blocks_text(text):
+    return re.findall(r"```sh\n(.*?)```", text, flags=re.S)
 
 
 def _env():
@@ -47,3 +51,19 @@ def test_tutorial_runs_as_written():
     for f in ("disk.json", "torus-layout.png", "torus-heatmap.png", "torus.png", "torus-stretch.png",
               "frames/frame_0001.obj", "half.png", "twist_0003.obj", "twist.png", "batch.jsonl"):
         assert (out / f).exists(), f
+
+
+def test_readme_usage_and_images_commands_run():
+    """The README's runnable blocks (Usage and Images; the others name your own files)."""
+    text = (ROOT / "README.md").read_text()
+    blocks = []
+    for heading in ("## Usage", "### Images"):
+        rest = text[text.index(heading):]
+        blocks.append(_sh_blocks_text(rest)[0])
+    script = "set -e\nmkdir -p out\nuvtool unwrap sample_meshes/torus.obj -o out/torus-atlas.obj\n" + "\n".join(blocks)
+    res = subprocess.run(["bash", "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=900, env=_env())
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-3000:]
+    for f in ("bumpy-uv.obj", "cone-uv.ply", "torus-uv.glb", "torus-xatlas.obj", "torus-compare.md",
+              "torus.png", "stretch.png", "layout.png", "t-layout.png", "t-heat.png", "checker.png"):
+        assert (ROOT / "out" / f).exists(), f
+
