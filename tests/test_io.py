@@ -8,7 +8,7 @@ from uvtool.errors import InputError
 from uvtool.io import clean_mesh, read_mesh, write_json, write_obj, write_ply
 from uvtool.io.write import atomic_write
 
-from conftest import shared_mesh
+from conftest import ROOT, shared_mesh
 
 
 def test_spot_keeps_its_positions(tmp_path):
@@ -140,3 +140,20 @@ def test_obj_line_continuation_and_polygons(tmp_path):
     p.write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 \\\n3 4\n")
     m = read_mesh(p)
     assert np.array_equal(m.F, [[0, 1, 2], [0, 2, 3]])
+
+
+def test_ply_atlas_uvs_read_back_per_corner_with_charts(tmp_path):
+    """A PLY atlas stores UVs per face corner (`texcoord`): reading it back gives the same
+    corner UVs as the OBJ and the same charts (corners of one vertex with one UV share it)."""
+    from uvtool.cli.main import main
+    from uvtool.metrics.atlas import chart_labels
+
+    src = ROOT / "sample_meshes" / "torus.obj"
+    obj, ply = tmp_path / "t.obj", tmp_path / "t.ply"
+    assert main(["unwrap", str(src), "-o", str(obj)]) == 0
+    assert main(["unwrap", str(src), "-o", str(ply)]) == 0
+    a, b = read_mesh(obj, with_uv=True), read_mesh(ply, with_uv=True)
+    assert np.array_equal(a.F, b.F)
+    assert np.allclose(a.UV[a.FUV], b.UV[b.FUV], atol=1e-6)  # float32 in the PLY
+    la, lb = chart_labels(a.FUV), chart_labels(b.FUV)
+    assert la.max() > 0 and np.array_equal(la, lb)

@@ -130,10 +130,40 @@ def read_mesh(path, with_uv=False):
         if file_type == "obj":
             data.UV, data.FUV = UV, FUV
         else:
+            corner = _ply_corner_uvs(mesh, len(F)) if file_type == "ply" else None
             uv = getattr(mesh.visual, "uv", None)
-            if uv is not None and len(uv) == len(V):
+            if corner is not None:
+                data.UV, data.FUV = _shared_corner_uvs(data.F, corner)
+            elif uv is not None and len(uv) == len(V):
                 data.UV, data.FUV = np.asarray(uv, dtype=np.float64), data.F.copy()
     return data
+
+
+def _ply_corner_uvs(mesh, m):
+    """Per-corner texture coordinates of a PLY face ``texcoord`` list (6 floats a face), or None."""
+    raw = (getattr(mesh, "metadata", None) or {}).get("_ply_raw") or {}
+    face = raw.get("face", {}).get("data")
+    if face is None or face.dtype.names is None or "texcoord" not in face.dtype.names:
+        return None
+    tc = face["texcoord"]
+    tc = tc["f1"] if tc.dtype.names else tc
+    tc = np.asarray(tc, dtype=np.float64)
+    if tc.ndim != 2 or tc.shape != (m, 6) or not np.isfinite(tc).all():
+        return None
+    return tc.reshape(m, 3, 2)
+
+
+def _shared_corner_uvs(F, corner):
+    """UV list and indices from per-corner UVs: corners of one vertex with the same UV share an
+    index (so charts stay connected where the file's seams do not cut them), first use first."""
+    m = len(F)
+    key = np.concatenate([F.reshape(-1, 1).astype(np.float64), corner.reshape(-1, 2)], axis=1)
+    _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    rank = np.empty(len(first), dtype=np.int64)
+    order = np.argsort(first, kind="stable")
+    rank[order] = np.arange(len(first))
+    UV = corner.reshape(-1, 2)[np.sort(first)]
+    return UV, rank[inv.ravel()].reshape(m, 3)
 
 
 def _weld_stl(data):
