@@ -306,3 +306,19 @@ def test_back_face_culling_changes_nothing_on_closed_meshes():
         # culling with the wrong sign removes the visible side: the test can fail
         _, fw = render_view(V, Fo, 90, 70, parse_view("three-quarter"), UV=UV, cull=-sign)
         assert not np.array_equal(fa, fw)
+
+
+def test_normals_are_shared_across_split_seams():
+    from uvtool.render.scene import vertex_normals
+    from uvtool.synthetic import torus
+
+    V, F = torus(20, 10)
+    # split every vertex of the first 40 faces (as glTF does along UV seams)
+    Fs = F.copy()
+    extra = np.unique(F[:40])
+    new = {int(v): len(V) + k for k, v in enumerate(extra)}
+    Fs[:40] = np.vectorize(new.get)(F[:40])
+    Vs = np.r_[V, V[extra]]
+    Ns = vertex_normals(Vs, Fs)
+    N = vertex_normals(V, F)
+    assert np.allclose(Ns[:len(V)], N) and np.allclose(Ns[len(V):], N[extra])

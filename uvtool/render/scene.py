@@ -21,14 +21,34 @@ from .raster import edge_setup, interpolate, rasterize
 
 
 def vertex_normals(V, F):
-    """Area-weighted vertex normals (n, 3), unit length (zero for unreferenced vertices)."""
+    """Area-weighted vertex normals (n, 3), unit length (zero for unreferenced vertices).
+
+    Vertices at the same position share their normal: files that split vertices along UV
+    seams (glTF, PLY soups) shade smoothly across them.
+    """
     V = np.asarray(V, dtype=np.float64)
     F = np.asarray(F, dtype=np.int64)
     N = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])  # length = twice the area
-    out = np.stack([np.bincount(F.ravel(), weights=np.repeat(N[:, d], 3), minlength=len(V))
-                    for d in range(3)], axis=1)
+    pos = _position_ids(V)
+    out = np.stack([np.bincount(pos[F.ravel()], weights=np.repeat(N[:, d], 3), minlength=len(V))
+                    for d in range(3)], axis=1)[pos]
     norm = np.linalg.norm(out, axis=1, keepdims=True)
     return np.divide(out, norm, out=np.zeros_like(out), where=norm > 0)
+
+
+def _position_ids(V):
+    """For each vertex, the lowest index of a vertex at exactly the same position."""
+    if not len(V):
+        return np.zeros(0, dtype=np.int64)
+    order = np.lexsort((V[:, 2], V[:, 1], V[:, 0]))
+    Vs = V[order]
+    new = np.r_[True, np.any(Vs[1:] != Vs[:-1], axis=1)]
+    group = np.cumsum(new) - 1
+    rep = np.full(int(group[-1]) + 1, len(V), dtype=np.int64)
+    np.minimum.at(rep, group, order)
+    out = np.empty(len(V), dtype=np.int64)
+    out[order] = rep[group]
+    return out
 
 
 def checker_colors(uv, squares):
