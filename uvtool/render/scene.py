@@ -143,7 +143,7 @@ def closed_orientation(V, F):
 
 def render_view(V, F, width, height, view, UV=None, FUV=None, colors=None, checker=16, up="y",
                 ortho=False, fov=30.0, margin=0.05, background=(1.0, 1.0, 1.0), shading="smooth",
-                ambient=0.25, cull=None):
+                ambient=0.25, cull=None, normals=None):
     """One view, no anti-aliasing: an image and the face seen at each pixel.
 
     Parameters
@@ -163,6 +163,8 @@ def render_view(V, F, width, height, view, UV=None, FUV=None, colors=None, check
     cull : {None, 1, -1}
         Skip the faces turned away from the camera (for a closed, consistently oriented
         mesh; -1 when its normals point inwards). See `closed_orientation`.
+    normals : (n, 3) float, optional
+        `vertex_normals(V, F)`, when the caller has them (several views of one mesh).
 
     Returns
     -------
@@ -187,7 +189,7 @@ def render_view(V, F, width, height, view, UV=None, FUV=None, colors=None, check
         FUV = F if FUV is None else np.asarray(FUV, dtype=np.int64)
         parts.append((np.asarray(UV, dtype=np.float32), FUV))
     if shading != "flat":
-        parts.append((vertex_normals(V, F).astype(np.float32), F))
+        parts.append(((vertex_normals(V, F) if normals is None else normals).astype(np.float32), F))
     if parts:
         pix, vals = interpolate(face, setup, lambda ids: q[F[ids]],
                                 lambda ids: np.concatenate([a[i[ids]] for a, i in parts], axis=2))
@@ -278,10 +280,11 @@ def render_mesh(V, F, UV=None, FUV=None, width=1024, height=1024, views=("three-
     tiles, covered = [], 0
     show = len(named) > 1 if labels is None else labels
     cull = closed_orientation(V, F)
+    normals = vertex_normals(V, F) if shading != "flat" else None  # once for every view
     for name, view in named:
         img, face = render_view(V, F, tw * aa, th * aa, view, UV=UV, FUV=FUV, colors=colors,
                                 checker=checker, up=up, ortho=ortho, fov=fov, margin=margin,
-                                background=bg, shading=shading, cull=cull)
+                                background=bg, shading=shading, cull=cull, normals=normals)
         img = downsample(img, aa)
         hit = (face >= 0)[:th * aa, :tw * aa].reshape(th, aa, tw, aa).any(axis=(1, 3))
         covered += int(np.count_nonzero(hit))
