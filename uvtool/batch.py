@@ -69,14 +69,10 @@ def jobs_from_globs(command, patterns, output, extra):
     jobs = []
     for i, f in enumerate(files):
         args = [_fill(a, f, i) for a in extra]
-        outs = []
         if output is not None:
-            o = _fill(output, f, i)
-            args = ["-o", o] + args
-        jobs.append(Job(i, [f], outs, [command, f] + args))
-    for j in jobs:
-        j.outputs = _outputs_in(j.args)
-        j.extra_inputs = _inputs_in(j.args)
+            args = ["-o", _fill(output, f, i)] + args
+        full = [command, f] + args
+        jobs.append(Job(i, [f], _outputs_in(full), full, _inputs_in(full)))
     return jobs
 
 

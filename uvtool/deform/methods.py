@@ -31,6 +31,7 @@ from ..energies.shell import ShellTargets, minimize_shell, shell_quantities, she
 from ..errors import ProcessingError
 from ..geometry.rotations import polar, rotation_exp, rotation_log
 from ..operators.cotangent import cotangent_stiffness
+from ..operators.geometry import doublearea
 from ..operators.gradient import gradient
 from ..operators.mass import mass_matrix
 from ..solvers import FixedSolver, SPDSolver
@@ -104,8 +105,7 @@ class GradientEditing:
         # `factor`: the same constrained S already factored (ARAP shares its own)
         self.factor = _factor(cotangent_stiffness(self.V, self.F, n), self.ids, weight) if factor is None else factor
         self.G = gradient(self.V, self.F, n)
-        area = 0.5 * np.linalg.norm(np.cross(self.V[self.F[:, 1]] - self.V[self.F[:, 0]],
-                                             self.V[self.F[:, 2]] - self.V[self.F[:, 0]]), axis=1)
+        area = 0.5 * doublearea(self.V, self.F)
         self.GtM = (self.G.T @ sp.diags(np.tile(area, 3))).tocsr()
         # one harmonic field per handle group: 1 on it, 0 on every other constrained vertex
         self.groups = handles.groups if handles is not None else []

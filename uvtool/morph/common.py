@@ -109,6 +109,6 @@ def signed_volume(V, F):
 
 def surface_area(V, F):
     """Total area."""
-    V = np.asarray(V, dtype=np.float64)
-    F = np.asarray(F, dtype=np.int64)
-    return float(0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1).sum())
+    from ..operators.geometry import doublearea
+
+    return float(0.5 * doublearea(np.asarray(V, dtype=np.float64), np.asarray(F, dtype=np.int64)).sum())

@@ -6,7 +6,7 @@ import time
 import numpy as np
 
 from .. import __version__
-from ..errors import InputError
+from ..errors import InputError, ProcessingError
 from ..io import read_mesh, write_json, write_mesh
 from .common import check_keys, check_weights, frame_times, path_weights, signed_volume, surface_area
 from .registry import DEFAULT_METHOD, MORPH_METHODS
@@ -84,8 +84,6 @@ def morph_files(inputs, outdir, frames=None, times=None, weights=None, method=No
     for i, (t, w) in enumerate(plan):
         V, info = model.frame(w)
         if not np.isfinite(V).all():
-            from ..errors import ProcessingError
-
             raise ProcessingError(f"frame {i} (t = {t}) has non-finite coordinates", inputs[0])
         vol, area = signed_volume(V, A.F), surface_area(V, A.F)
         results.append((V, {

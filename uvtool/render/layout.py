@@ -10,6 +10,7 @@ import numpy as np
 
 from ..atlas.raster import center_coverage
 from ..errors import InputError
+from ..metrics.atlas import flipped_faces
 from .colors import CHECKER_DARK, CHECKER_LIGHT, FLIP_COLOR, OVERLAP_COLOR
 from .draw import downsample, segment_mask
 from .raster import rasterize
@@ -123,7 +124,9 @@ def layout_image(V, F, UV, FUV=None, size=1024, background="checker", color_by="
     R = size * aa
     P = np.stack([UV[:, 0] * R, (1.0 - UV[:, 1]) * R], axis=1)
     metric = color_by if background == "heatmap" else "flips"
-    colors, key = face_colors(metric, V, F, UV, FUV, value_range if background == "heatmap" else None)
+    orientation = flipped_faces(V, F, UV, FUV)  # flips and charts, shared by the fill and the overlaps
+    colors, key = face_colors(metric, V, F, UV, FUV, value_range if background == "heatmap" else None,
+                              orientation=orientation)
     # flipped faces drawn on top (they usually lie over their chart's other faces)
     flip = np.all(colors == FLIP_COLOR, axis=1)
     face = rasterize(P, np.repeat(np.where(flip, 0.0, 1.0)[:, None], 3, axis=1), FUV, R, R).ravel()
@@ -151,9 +154,7 @@ def layout_image(V, F, UV, FUV=None, size=1024, background="checker", color_by="
     info = {"flipped": key["flipped"], "covered_pixels": int(np.count_nonzero(
         covered.reshape(R, R).reshape(size, aa, size, aa).any(axis=(1, 3))))}
     if mark_overlaps:
-        from ..metrics.atlas import chart_labels
-
-        over = overlap_pixels(UV, FUV, chart_labels(FUV), size)
+        over = overlap_pixels(UV, FUV, orientation[1], size)
         img[over] = OVERLAP_COLOR
         info["overlap_pixels"] = int(over.sum())
     if background == "heatmap":

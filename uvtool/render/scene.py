@@ -11,6 +11,7 @@ into one image; a metric adds a colour bar (or a legend) on the right.
 import numpy as np
 
 from ..errors import InputError
+from ..metrics.atlas import flipped_faces
 from ..metrics.faces import FACE_METRICS
 from ..operators.geometry import face_normals
 from .camera import GRID_VIEWS, frame, parse_view
@@ -58,10 +59,12 @@ def checker_colors(uv, squares):
     return np.where(odd[:, None], CHECKER_DARK.astype(np.float32), CHECKER_LIGHT.astype(np.float32))
 
 
-def face_colors(metric, V, F, UV, FUV, value_range=None):
+def face_colors(metric, V, F, UV, FUV, value_range=None, orientation=None):
     """Face colours for a metric of `FACE_METRICS`, and what its colour bar or legend shows.
 
     Flipped faces (relative to their chart) take `FLIP_COLOR` whatever the metric.
+    `orientation`: ``flipped_faces(V, F, UV, FUV)`` (flips and chart labels), when the
+    caller has it; the flips and chart metrics are read off it.
 
     Returns
     -------
@@ -75,15 +78,18 @@ def face_colors(metric, V, F, UV, FUV, value_range=None):
     spec = FACE_METRICS[metric]
     F = np.asarray(F, dtype=np.int64)
     FUV = F if FUV is None else np.asarray(FUV, dtype=np.int64)
-    flipped = FACE_METRICS["flips"].compute(V, F, UV, FUV) > 0
-    values = spec.compute(V, F, UV, FUV)
+    flipped, labels = flipped_faces(V, F, UV, FUV) if orientation is None else orientation
+    if metric == "chart":
+        values = labels.astype(np.float64)
+    elif metric != "flips":
+        values = spec.compute(V, F, UV, FUV)
     nflip = int(flipped.sum())
     if metric == "flips":
         colors = np.where(flipped[:, None], FLIP_COLOR, OK_COLOR)
         key = {"kind": "legend", "entries": [(OK_COLOR, f"ok ({len(F) - nflip})"),
                                              (FLIP_COLOR, f"flipped ({nflip})")]}
     elif metric == "chart":
-        colors = categorical_colors(values.astype(np.int64))
+        colors = categorical_colors(labels)
         nch = int(values.max()) + 1 if len(values) else 0
         key = {"kind": "legend", "entries": [(colors[0] if len(colors) else NAN_COLOR, f"{nch} charts")]}
     else:
