@@ -1,4 +1,4 @@
-"""Sparse SPD solvers on mesh matrices: CHOLMOD (cholespy) vs QDLDL vs SuperLU.
+"""Sparse SPD solvers on mesh matrices: CHOLMOD (cvxopt, cholespy) vs QDLDL vs SuperLU.
 
 The matrix is ``A = S + M`` (cotangent stiffness plus lumped mass, symmetric
 positive definite) of two mesh families at about 10k, 40k and 160k vertices:
@@ -13,7 +13,10 @@ three right-hand sides (best of 3 runs each) and the relative residual
 ``max_j |A x_j - b_j| / |b_j|``. Methods:
 
 * ``SPDSolver cholmod``: `uvtool.solvers.SPDSolver(A, backend="cholmod")`
-  (CHOLMOD through cholespy; the baseline of the ratio columns);
+  (CHOLMOD through cvxopt, with the OpenBLAS of its wheels; the default and the
+  baseline of the ratio columns);
+* ``SPDSolver cholespy``: `SPDSolver(A, backend="cholespy")` (CHOLMOD through
+  cholespy, which bundles the reference BLAS);
 * ``SPDSolver ldl``: `SPDSolver(A, backend="ldl")` (QDLDL, AMD ordering);
 * ``cholespy raw`` / ``qdldl raw``: the same libraries called directly on
   prepared triangles, to show the wrapper's own overhead;
@@ -26,9 +29,11 @@ three right-hand sides (best of 3 runs each) and the relative residual
 Plus the systems the unwrap methods really factor, on ``disk/mountain.obj``
 (25,600 vertices) and its subdivision ``mountain-sub1`` (101,761 vertices, as in
 benchmarks/unwrap_disk.py): ``harmonic S_ii`` (interior block of the
-cotangent stiffness) and ``lscm Q_ff`` (conformal energy matrix minus the two
-pinned vertices' 4 unknowns). Real files have a different vertex order from
-the synthetic meshes, which changes the fill of the orderings noticeably.
+cotangent stiffness) and ``lscm H_ff`` (the complex Hermitian conformal energy
+matrix minus the two pinned vertices; only the cholmod backend and splu take
+complex matrices), next to ``lscm Q_ff``, its real 2n x 2n form (what LSCM factored
+before, and what libigl's ``lscm`` factors). Real files have a different vertex
+order from the synthetic meshes, which changes the fill of the orderings noticeably.
 
 A run longer than ``--single-over`` seconds is not repeated (marked ``*``).
 
@@ -48,7 +53,6 @@ from common import SHARED_MESHES, free_block, load_average, machine_header, rati
 
 from uvtool.operators import cotangent_stiffness, mass_matrix
 from uvtool.solvers import SPDSolver
-from uvtool.solvers.cholesky import AUTO_LDL_MAX
 
 SIZES = {"10k": (5, 58), "40k": (6, 115), "160k": (7, 230)}  # icosphere subdivisions, bumpy_disk rings
 
@@ -67,7 +71,7 @@ def meshes(size):
 
 def real_systems(mesh_dir):
     """The systems harmonic and LSCM actually factor, on disk/mountain.obj and its subdivision."""
-    from uvtool.param.conformal import conformal_energy_matrix, default_pins
+    from uvtool.param.conformal import conformal_energy_matrix, default_pins, real_form
     from uvtool.topology import boundary_loops
 
     from common import load_disk
@@ -80,7 +84,9 @@ def real_systems(mesh_dir):
         loop = boundary_loops(F)[0]
         yield f"{name} harmonic S_ii", free_block(cotangent_stiffness(V, F), loop)[0]
         p, _ = default_pins(V, loop)
-        yield f"{name} lscm Q_ff", free_block(conformal_energy_matrix(V, F), np.concatenate([p, p + n]))[0]
+        H = conformal_energy_matrix(V, F)
+        yield f"{name} lscm H_ff", free_block(H, p)[0]
+        yield f"{name} lscm Q_ff", free_block(real_form(H), np.concatenate([p, p + n]))[0]
 
 
 def residual(A, X, B):
@@ -113,12 +119,15 @@ def methods(A, mmd):
     """(name, factor callable) pairs; each callable returns an object with .solve(B)."""
     n = A.shape[0]
     Acsc = A.tocsc()
+    if np.iscomplexobj(A.data):
+        return [("SPDSolver cholmod", lambda: SPDSolver(A, backend="cholmod")), ("splu COLAMD", lambda: spla.splu(Acsc))]
     L = sp.tril(A).tocoo()
     L_rows, L_cols = L.row.astype(np.int32), L.col.astype(np.int32)
     L_vals = np.ascontiguousarray(L.data, dtype=np.float64)
     U = sp.triu(A, format="csc")
     out = [
         ("SPDSolver cholmod", lambda: SPDSolver(A, backend="cholmod")),
+        ("SPDSolver cholespy", lambda: SPDSolver(A, backend="cholespy")),
         ("SPDSolver ldl", lambda: SPDSolver(A, backend="ldl")),
         ("cholespy raw", lambda: _CholespyRaw(n, L_rows, L_cols, L_vals)),
         ("qdldl raw", lambda: _QdldlRaw(U)),
@@ -144,13 +153,12 @@ def main(argv=None):
     t_start = time.perf_counter()
 
     print("# Sparse SPD solvers on mesh matrices\n")
-    print("\n".join(machine_header(("cholespy", "qdldl", "trimesh"))))
+    print("\n".join(machine_header(("cvxopt", "cholespy", "qdldl", "trimesh"))))
     print(f"- command: python benchmarks/solvers.py --sizes {','.join(sizes)} --mmd-max {args.mmd_max}"
           + (" --no-real" if args.no_real else ""))
     print("- matrices: icosphere / bumpy-disk = S + M (cotangent stiffness + lumped mass); "
           "mountain* = the free blocks harmonic and LSCM factor"
           + ("" if (args.mesh_dir / "mountain.obj").exists() or args.no_real else " (mountain.obj absent: skipped)"))
-    print(f"- AUTO_LDL_MAX (uvtool/solvers/cholesky.py) = {AUTO_LDL_MAX}")
     print("- times: best of 3 runs (runs over %.0f s are not repeated: marked *); solve = one call with 3 "
           "right-hand sides; ratios are time / time of `SPDSolver cholmod` on the same matrix\n" % args.single_over)
 
@@ -173,7 +181,7 @@ def main(argv=None):
         A = sp.csr_matrix(A)
         A.sum_duplicates()
         n = A.shape[0]
-        B = np.random.default_rng(0).standard_normal((n, 3))
+        B = np.random.default_rng(0).standard_normal((n, 3)) * (1 + 1j if np.iscomplexobj(A.data) else 1)
         results = {}
         for name, make in methods(A, n <= args.mmd_max):
             tf, solver, runs_f = timed(make, no_repeat_over=args.single_over)
@@ -187,18 +195,20 @@ def main(argv=None):
                          ratio(tf, base_f), ratio(ts, base_s), ratio(tf + ts, base_f + base_s)])
         if n > args.mmd_max:
             rows.append([mesh, n, "splu MMD (sym)", "skipped", "", "", "", "", ""])
-        ldl, chol = results["SPDSolver ldl"], results["SPDSolver cholmod"]
-        summary.append([mesh, n, f"{A.nnz}", seconds(chol[0] + chol[1]), seconds(ldl[0] + ldl[1]),
-                        ratio(ldl[0] + ldl[1], chol[0] + chol[1]),
-                        "ldl" if n <= AUTO_LDL_MAX else "cholmod",
-                        "ldl" if ldl[0] + ldl[1] < chol[0] + chol[1] else "cholmod"])
+        total = {name: r[0] + r[1] for name, r in results.items()}
+        base = total["SPDSolver cholmod"]
+        summary.append([mesh, n, f"{A.nnz}", seconds(base)]
+                       + [ratio(total[k], base) if k in total else "" for k in
+                          ("SPDSolver cholespy", "SPDSolver ldl", "splu COLAMD")]
+                       + [min(total, key=total.get)])
         print(f"<!-- {mesh} n={n} done at {time.perf_counter() - t_start:.0f} s -->", file=sys.stderr, flush=True)
 
     print("## Factor and solve\n")
     print(table(["mesh", "n", "method", "factor s", "solve s (3 rhs)", "residual", "factor / cholmod",
                  "solve / cholmod", "total / cholmod"], rows))
-    print("\n## AUTO_LDL_MAX: LDL vs CHOLMOD (factor + solve)\n")
-    print(table(["mesh", "n", "nnz(A)", "cholmod s", "ldl s", "ldl / cholmod", "auto picks", "faster"], summary))
+    print("\n## Backends side by side (factor + solve)\n")
+    print(table(["mesh", "n", "nnz(A)", "cholmod (cvxopt) s", "cholespy / cholmod", "ldl / cholmod",
+                 "splu / cholmod", "fastest"], summary))
     print(f"\n- total benchmark time: {time.perf_counter() - t_start:.0f} s; load average at end: {load_average()}")
 
 

@@ -19,7 +19,7 @@ Per mesh:
    alone (the matrix is built and sliced outside the timing, then
    ``SPDSolver(A_free)`` and one ``solve`` are timed: for harmonic the interior
    block of the cotangent stiffness with 2 right-hand sides, for LSCM the
-   conformal energy matrix without its 4 pinned unknowns), plus a breakdown of
+   complex Hermitian conformal energy matrix without its 2 pinned vertices), plus a breakdown of
    where the method's time goes;
 3. SLIM: libigl's ``slim_precompute`` + 10 ``slim_solve`` iterations from our
    starting map UV0 (Tutte on the circle scaled to the surface area, as in
@@ -67,7 +67,6 @@ from uvtool.param.conformal import conformal_energy_matrix, default_pins
 from uvtool.param.slim import slim, symmetric_dirichlet
 from uvtool.param.tutte import tutte
 from uvtool.solvers import SPDSolver
-from uvtool.solvers.cholesky import AUTO_LDL_MAX
 from uvtool.topology import boundary_loops
 
 MESH_EXTS = {".obj", ".off", ".ply", ".stl", ".glb", ".gltf"}
@@ -181,15 +180,14 @@ def harmonic_breakdown(V, F):
 
 def lscm_breakdown(V, F):
     out = {}
-    n = len(V)
 
     def pins():
         return default_pins(V, boundary_loops(F)[0])
 
     out["boundary"], (p, puv) = t1(pins)
     out["assembly"], Q = t1(lambda: conformal_energy_matrix(V, F))
-    known = np.concatenate([p, p + n])
-    vals = np.concatenate([puv[:, 0], puv[:, 1]])
+    known = np.asarray(p)
+    vals = puv[:, 0] + 1j * puv[:, 1]
     out["slicing"], (Quu, Quk, _) = t1(lambda: free_block(Q, known))
     rhs = -(Quk @ vals)
     out["factor"], solver = t1(lambda: SPDSolver(Quu))
@@ -254,14 +252,15 @@ def main(argv=None):
         return
 
     print("# Disk unwrapping: uvtool methods and libigl\n")
-    print("\n".join(machine_header(("igl", "cholespy", "qdldl", "trimesh"))))
+    print("\n".join(machine_header(("igl", "cvxopt", "trimesh"))))
     cmd = "python benchmarks/unwrap_disk.py" + (f" --only {args.only}" if only else "") + \
         (" --no-large" if args.no_large else "")
     print(f"- command: {cmd}")
     print(f"- meshes from {args.mesh_dir}; large disk: {large_desc or 'none'}")
     for name, why in skipped:
         print(f"- skipped {name}: {why}")
-    print(f"- SPDSolver backend=auto: ldl up to {AUTO_LDL_MAX} unknowns, cholmod above")
+    print("- SPDSolver backend=auto: CHOLMOD through cvxopt (supernodal, OpenBLAS); LSCM solves the n x n"
+          " complex Hermitian form of the conformal energy")
     print("- times: best of 3 for runs under 1 s, single run otherwise, except harmonic/LSCM vs libigl vs own system: "
           f"{ROUNDS} interleaved rounds, best of each, on every mesh; metrics of the raw map (before fitting)\n")
     sys.stdout.flush()

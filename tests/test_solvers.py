@@ -14,7 +14,7 @@ def spd_matrix():
     return (cotangent_stiffness(V, F) + mass_matrix(V, F)).tocsr()
 
 
-@pytest.mark.parametrize("backend", ["cholmod", "ldl"])
+@pytest.mark.parametrize("backend", ["cholmod", "cholespy", "ldl"])
 def test_spd_solver_matches_splu(backend):
     A = spd_matrix()
     B = np.random.default_rng(0).standard_normal((A.shape[0], 3))
@@ -25,14 +25,14 @@ def test_spd_solver_matches_splu(backend):
     assert x1.shape == (A.shape[0],) and np.allclose(x1, ref[:, 0])
 
 
-@pytest.mark.parametrize("backend", ["cholmod", "ldl"])
+@pytest.mark.parametrize("backend", ["cholmod", "cholespy", "ldl"])
 def test_spd_solver_refuses_indefinite(backend):
     A = sp.diags([1.0, 2.0, -1.0]).tocsr()
     with pytest.raises(ProcessingError):
         SPDSolver(A, backend=backend)
 
 
-@pytest.mark.parametrize("backend", ["cholmod", "ldl"])
+@pytest.mark.parametrize("backend", ["cholmod", "cholespy", "ldl"])
 def test_refactor_and_from_upper(backend):
     A = spd_matrix()
     s = SPDSolver.from_upper(sp.triu(A, format="csc"), backend=backend)
@@ -40,6 +40,50 @@ def test_refactor_and_from_upper(backend):
     assert np.allclose(A @ s.solve(b), b)
     s.refactor(sp.triu(2 * A, format="csc"))
     assert np.allclose(2 * A @ s.solve(b), b)
+
+
+def hermitian_matrix():
+    """SPD real part plus an antisymmetric imaginary part: Hermitian positive definite."""
+    A = spd_matrix()
+    K = sp.triu(A, k=1) * 0.1
+    return (A + 0.1 * A.diagonal().mean() * sp.identity(A.shape[0]) + 1j * (K - K.T)).tocsc()
+
+
+def test_hermitian_solver_matches_splu_and_refactors():
+    H = hermitian_matrix()
+    assert abs(H - H.conj().T).max() == 0
+    rng = np.random.default_rng(1)
+    B = rng.standard_normal((H.shape[0], 2)) + 1j * rng.standard_normal((H.shape[0], 2))
+    s = SPDSolver(H)
+    ref = spla.splu(H).solve(B)
+    assert np.abs(s.solve(B) - ref).max() < 1e-9 * np.abs(ref).max()
+    assert np.allclose(s.solve(B[:, 1]), ref[:, 1])
+    s.refactor(sp.triu(3 * H, format="csc"))
+    assert np.abs(s.solve(B) - ref / 3).max() < 1e-9 * np.abs(ref).max()
+    with pytest.raises(ValueError):
+        SPDSolver(H, backend="ldl")
+
+
+def test_hermitian_solver_refuses_indefinite():
+    H = sp.csc_matrix(np.array([[1.0, 2j], [-2j, 1.0]]))  # eigenvalues -1 and 3
+    with pytest.raises(ProcessingError):
+        SPDSolver(H)
+
+
+def test_real_matrix_complex_rhs_and_complex_fixed_solver():
+    """A complex right-hand side on a real factor; complex pinned values through FixedSolver."""
+    A = spd_matrix()
+    b = np.arange(A.shape[0]) * (1 + 2j)
+    x = SPDSolver(A).solve(b)
+    assert np.allclose(A @ x, b)
+    H = hermitian_matrix()
+    n = H.shape[0]
+    known = np.array([0, n // 2])
+    vals = np.array([1 + 1j, -2.0 + 0.5j])
+    z = FixedSolver(H, known).solve(vals)
+    free = np.setdiff1d(np.arange(n), known)
+    assert np.allclose(z[known], vals)
+    assert np.abs((H @ z)[free]).max() < 1e-9 * np.abs(H @ z).max()  # stationary in the free unknowns
 
 
 def test_triplet_pattern_sums_duplicates_in_csc_order():
@@ -90,3 +134,44 @@ def test_fixed_solver_from_triplets_matches_sliced():
     a = FixedSolver(cotangent_stiffness(V, F), known).solve(vals)
     b = FixedSolver.from_triplets(n, *cotangent_triplets(V, F), known).solve(vals)
     assert np.abs(a - b).max() < 1e-10
+    # half triplets, both orientations of the off-diagonal pairs mixed
+    r, c, w = cotangent_triplets(V, F, half=True)
+    flip = np.arange(len(r)) % 3 == 0
+    r, c = np.where(flip, c, r), np.where(flip, r, c)
+    h = FixedSolver.from_triplets(n, r, c, w, known, half=True)
+    assert np.abs(a - h.solve(vals)).max() < 1e-10
+    assert np.abs(h.Q_uk.toarray() - cotangent_stiffness(V, F).tocsr()[h.unknown][:, known].toarray()).max() < 1e-12
+
+
+def test_fixed_solver_from_hermitian_half_triplets():
+    """Half triplets of a Hermitian matrix, stored in either orientation (conjugated), give its solve."""
+    from uvtool.param.conformal import conformal_energy_matrix, conformal_triplets
+
+    V, F = synthetic.bumpy_disk(rings=8)
+    n = len(V)
+    r, c, w = conformal_triplets(V, F)
+    H = conformal_energy_matrix(V, F)
+    assert abs(H - H.conj().T).max() == 0 and np.abs(H.imag).max() == 0.5
+    flip = np.arange(len(r)) % 2 == 0
+    r, c, w = np.where(flip, c, r), np.where(flip, r, c), np.where(flip, np.conj(w), w)
+    known = np.array([1, 7, n - 3])
+    vals = np.array([0.5 + 1j, -1.0, 2j])
+    a = FixedSolver(H, known).solve(vals)
+    h = FixedSolver.from_triplets(n, r, c, w, known, half=True)
+    assert np.abs(a - h.solve(vals)).max() < 1e-10 * np.abs(a).max()
+    assert np.abs(h.Q_uk.toarray() - H[h.unknown][:, known].toarray()).max() < 1e-12
+
+
+def test_cholmod_refactor_with_a_new_pattern_redoes_the_analysis():
+    """Same pattern: values swapped in place; another pattern (or an indefinite matrix) is not mistaken for it."""
+    A = spd_matrix()
+    s = SPDSolver.from_upper(sp.triu(A, format="csc"))
+    b = np.ones(A.shape[0])
+    B = (A + sp.diags(np.ones(A.shape[0] - 5), 5) + sp.diags(np.ones(A.shape[0] - 5), -5)
+         + 20 * sp.identity(A.shape[0])).tocsr()  # new off-diagonals: another pattern
+    s.refactor(sp.triu(B, format="csc"))
+    assert np.allclose(B @ s.solve(b), b)
+    s.refactor(sp.triu(3 * B, format="csc"))
+    assert np.allclose(3 * B @ s.solve(b), b)
+    with pytest.raises(ProcessingError):
+        s.refactor(sp.triu(-B, format="csc"))

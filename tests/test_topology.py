@@ -66,3 +66,28 @@ def test_check_disk_rejects_closed_and_annulus():
     F = np.where(F >= 9 * 5, F - 9 * 5, F)
     with pytest.raises(TopologyError, match="2 boundary loops"):
         check_disk(F)
+
+
+def _boundary_edges_loop(F):
+    """Slow reference: half-edges whose undirected edge is used by exactly one face."""
+    uses = {}
+    for f in F.tolist():
+        for a, b in ((f[0], f[1]), (f[1], f[2]), (f[2], f[0])):
+            uses.setdefault((min(a, b), max(a, b)), []).append((a, b))
+    return sorted(h[0] for h in uses.values() if len(h) == 1)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_boundary_edges_match_a_loop_on_messy_meshes(seed):
+    """Random faces over few vertices: repeated, non-manifold and inconsistently oriented edges."""
+    from uvtool.topology import boundary_edges
+
+    rng = np.random.default_rng(seed)
+    n = 12
+    F = np.array([rng.choice(n, 3, replace=False) for _ in range(40)])
+    F = np.concatenate([F, F[:5, ::-1], F[5:8]])  # flipped copies and exact duplicates
+    B = boundary_edges(F)
+    assert B.tolist() == [list(h) for h in _boundary_edges_loop(F)]
+    V, Fd = synthetic.bumpy_disk(rings=6)
+    assert boundary_edges(Fd).tolist() == [list(h) for h in _boundary_edges_loop(Fd)]
+

@@ -5,39 +5,61 @@ import scipy.sparse as sp
 
 
 
-def cotangent_weights(V, F):
+def cotangent_weights(V, F, with_doublearea=False):
     """Cotangent of the angle at each corner, (m, 3) float64.
 
     ``cot(a_i) = <e_j, e_k> / |e_j x e_k|`` with e_j, e_k the two edges leaving
     corner i (works in 2D and 3D). Degenerate faces get zero cotangents, so they
-    contribute nothing.
+    contribute nothing. ``with_doublearea=True`` also returns twice the face areas
+    (m,), computed on the way.
     """
-    V = np.asarray(V, dtype=np.float64)
-    if V.shape[1] == 2:
-        V = np.hstack([V, np.zeros((len(V), 1))])
-    P0, P1, P2 = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    a, b, c = P2 - P1, P0 - P2, P1 - P0  # edges opposite corners 0, 1, 2
-    dbl = np.linalg.norm(np.cross(c, -b), axis=1)  # twice the area, the same |cross| at every corner
-    dots = np.stack([-np.einsum("ij,ij->i", b, c), -np.einsum("ij,ij->i", c, a),
-                     -np.einsum("ij,ij->i", a, b)], axis=1)
-    return np.divide(dots, dbl[:, None], out=np.zeros_like(dots), where=dbl[:, None] > 0)
+    # one contiguous array per coordinate: gathers and products on (m,) arrays run
+    # about 3x faster than on (m, 3) rows with cross / einsum
+    X = np.ascontiguousarray(np.asarray(V, dtype=np.float64).T)
+    if len(X) == 2:
+        X = np.vstack([X, np.zeros(X.shape[1])])
+    f0, f1, f2 = (np.ascontiguousarray(F[:, k]) for k in range(3))
+    a = [x[f2] - x[f1] for x in X]  # edges opposite corners 0, 1, 2
+    b = [x[f0] - x[f2] for x in X]
+    c = [x[f1] - x[f0] for x in X]
+    cx = b[1] * c[2] - b[2] * c[1]
+    cy = b[2] * c[0] - b[0] * c[2]
+    cz = b[0] * c[1] - b[1] * c[0]
+    dbl = np.sqrt(cx * cx + cy * cy + cz * cz)  # twice the area, the same |cross| at every corner
+    dots = np.empty((len(F), 3))
+    dots[:, 0] = -(b[0] * c[0] + b[1] * c[1] + b[2] * c[2])
+    dots[:, 1] = -(c[0] * a[0] + c[1] * a[1] + c[2] * a[2])
+    dots[:, 2] = -(a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+    inv = np.divide(1.0, dbl, out=np.zeros_like(dbl), where=dbl > 0)
+    return (dots * inv[:, None], dbl) if with_doublearea else dots * inv[:, None]
 
 
-def cotangent_triplets(V, F):
+def cotangent_triplets(V, F, half=False):
     """COO triplets (rows, cols, vals) of the cotangent stiffness S, duplicates not summed.
 
     Both off-diagonal entries of each face edge, then the n diagonal entries;
     summing duplicates gives `cotangent_stiffness`. For callers that assemble a block of
-    S directly (e.g. only the free unknowns of a constrained solve).
+    S directly (e.g. only the free unknowns of a constrained solve). ``half=True``
+    lists each face edge once (the triplet (i, j) standing for (j, i) too, as
+    `FixedSolver.from_triplets` takes with ``half=True``).
     """
-    C = 0.5 * cotangent_weights(V, F)
-    # corner i's cotangent weighs the opposite edge (j, k)
+    return triplets_from_weights(F, 0.5 * cotangent_weights(V, F), half)
+
+
+def triplets_from_weights(F, C, half=False):
+    """Laplacian triplets from per-corner weights C (m, 3), weighing each corner's opposite edge.
+
+    ``S_ij = -sum C`` over the corners opposite edge ij, ``S_ii = -sum_j S_ij``; the
+    layout of `cotangent_triplets` (the 3m half-edges i -> j of the faces first).
+    """
     I = np.concatenate([F[:, 1], F[:, 2], F[:, 0]])
     J = np.concatenate([F[:, 2], F[:, 0], F[:, 1]])
     W = np.concatenate([C[:, 0], C[:, 1], C[:, 2]])
     n = int(F.max()) + 1 if len(F) else 0
     diag = np.bincount(I, weights=W, minlength=n) + np.bincount(J, weights=W, minlength=n)
     d = np.arange(n)
+    if half:
+        return np.concatenate([I, d]), np.concatenate([J, d]), np.concatenate([-W, diag])
     return np.concatenate([I, J, d]), np.concatenate([J, I, d]), np.concatenate([-W, -W, diag])
 
 

@@ -3,48 +3,77 @@
 import numpy as np
 import scipy.sparse as sp
 
-from ..operators import cotangent_stiffness
-from ..operators.geometry import doublearea
-from ..topology.edges import directed_edges
+from ..operators.cotangent import cotangent_weights, triplets_from_weights
 from ..solvers import FixedSolver
 
 
 def conformal_energy_matrix(V, F):
-    """Matrix Q of the least squares conformal energy, ``E_C = 1/2 x^T Q x``.
+    """Hermitian matrix H of the least squares conformal energy, ``E_C = 1/2 z^H H z``.
 
-    ``x = [u; v]`` (2n,). Per face (Levy et al. 2002), with the gradients of the
+    ``z = u + i v`` (n,). Per face (Levy et al. 2002), with the gradients of the
     hat functions in the face's own frame,
     ``E_C = 1/2 sum_f A_f ((u_x - v_y)^2 + (u_y + v_x)^2)``: the squared violation of
     the Cauchy-Riemann equations. Expanding the square per face, the u-u and v-v
-    blocks are ``sum_f A_f G_f G_f^T`` (the cotangent stiffness S) and the u-v block
-    is ``-sum_f A_f G_f x G_f``, which for every non-degenerate triangle is the
-    constant antisymmetric pattern ``-1/2`` on each half-edge i->j and ``+1/2`` on
-    j->i. Summed in exact arithmetic (halves add exactly), the contributions of an
-    interior edge's two faces cancel, so u and v couple only on the boundary, which
-    keeps the factor sparse. Q is symmetric positive semi-definite; its kernel
-    holds the translations.
+    parts are ``sum_f A_f G_f G_f^T`` (the cotangent stiffness S) and the u-v part
+    ``u^T X v`` has ``X = -sum_f A_f G_f x G_f``, which for every non-degenerate
+    triangle is the constant antisymmetric pattern ``-1/2`` on each half-edge i->j and
+    ``+1/2`` on j->i. Summed in exact arithmetic (halves add exactly), the contributions
+    of an interior edge's two faces cancel, so u and v couple only on the boundary,
+    which keeps the factor sparse. In complex form the energy is
+    ``1/2 z^H (S - i X) z`` (X antisymmetric, so H is Hermitian): an n x n system
+    instead of the 2n x 2n real one (`real_form`), half the unknowns and about half the
+    factorization work for the same minimizer. H is positive semi-definite; its
+    kernel holds the translations.
 
     Returns
     -------
-    Q : (2n, 2n) scipy.sparse.csr_matrix
+    H : (n, n) scipy.sparse.csr_matrix, complex128
     """
     n = len(V)
-    S = cotangent_stiffness(V, F)
-    H = directed_edges(F[doublearea(V, F) > 0])
-    X = sp.csr_matrix((np.r_[np.full(len(H), -0.5), np.full(len(H), 0.5)],
-                       (np.r_[H[:, 0], H[:, 1]], np.r_[H[:, 1], H[:, 0]])), shape=(n, n))
-    X.eliminate_zeros()
-    return sp.bmat([[S, X], [X.T, S]], format="csr")
+    rows, cols, vals = conformal_triplets(V, F)
+    T = sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
+    # every triplet off the diagonal stands for its conjugate mirror too
+    return (T + T.conj().T - sp.diags(T.diagonal())).tocsr()
 
 
-def solve_pinned(Q, V, F, pins=None, pin_uv=None):
-    """Minimize ``1/2 x^T Q x`` (x = [u; v]) with vertices pinned; returns UV (n, 2).
+def conformal_triplets(V, F):
+    """Half triplets (rows, cols, vals) of `conformal_energy_matrix`, duplicates not summed.
 
-    Defaults: two far-apart boundary vertices placed on the u axis at their 3D
+    One triplet per half-edge i -> j of each face, ``-w + i/2`` (w the half cotangent
+    weight of the cotangent stiffness, i/2 the face's u-v coupling, which only
+    non-degenerate faces have), standing for entry (i, j) and its conjugate at (j, i),
+    then the n real diagonal entries: the form `FixedSolver.from_triplets` takes
+    with ``half=True``. The two half-edges of an interior edge add to a real entry
+    (the halves cancel exactly).
+    """
+    C, dbl = cotangent_weights(V, F, with_doublearea=True)
+    rows, cols, vals = triplets_from_weights(F, 0.5 * C, half=True)
+    m = len(F)
+    coupling = np.tile(np.where(dbl > 0, 0.5, 0.0), 3)
+    vals = vals.astype(np.complex128)
+    vals[:3 * m] += 1j * coupling
+    return rows, cols, vals
+
+
+def hermitian(S, X):
+    """``S - i X``: the Hermitian form of ``1/2 (u^T S u + v^T S v) + u^T X v``, X antisymmetric."""
+    return (sp.csr_matrix(S, dtype=np.complex128) - 1j * sp.csr_matrix(X)).tocsr()
+
+
+def real_form(H):
+    """The real (2n, 2n) matrix Q with ``x^T Q x = z^H H z`` for ``x = [u; v]``, ``z = u + i v``."""
+    R, I = H.real, H.imag
+    return sp.bmat([[R, -I], [I, R]], format="csr")
+
+
+def solve_pinned(H, V, F, pins=None, pin_uv=None):
+    """Minimize ``1/2 z^H H z`` (z = u + iv, H Hermitian) with vertices pinned; UV (n, 2).
+
+    H is a sparse matrix, or its half triplets ``(rows, cols, vals)`` (as
+    `conformal_triplets` gives them: the free block is then assembled directly). Defaults: two far-apart boundary vertices placed on the u axis at their 3D
     distance (`default_pins`), which removes the similarity null space of the
     conformal energy without biasing its shape.
     """
-    n = len(V)
     if pins is None:
         from ..topology import boundary_loops
 
@@ -52,9 +81,12 @@ def solve_pinned(Q, V, F, pins=None, pin_uv=None):
         pin_uv = default_uv if pin_uv is None else pin_uv
     pins = np.asarray(pins, dtype=np.int64)
     pin_uv = np.asarray(pin_uv, dtype=np.float64)
-    known = np.concatenate([pins, pins + n])
-    x = FixedSolver(Q, known).solve(np.concatenate([pin_uv[:, 0], pin_uv[:, 1]]))
-    return np.stack([x[:n], x[n:]], axis=1)
+    if isinstance(H, tuple):
+        solver = FixedSolver.from_triplets(len(V), *H, pins, half=True)
+    else:
+        solver = FixedSolver(H, pins)
+    z = solver.solve(pin_uv[:, 0] + 1j * pin_uv[:, 1])
+    return np.stack([z.real, z.imag], axis=1)
 
 
 def default_pins(V, loop):

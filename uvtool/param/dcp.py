@@ -5,21 +5,22 @@ import scipy.sparse as sp
 
 from ..operators import cotangent_stiffness
 from ..topology import boundary_edges
-from .conformal import solve_pinned
+from .conformal import hermitian, solve_pinned
 
 
 def dcp_matrix(V, F):
-    """Matrix of Desbrun's conformal energy ``E_D - A``, as ``1/2 x^T Q x``, x = [u; v].
+    """Hermitian matrix of Desbrun's conformal energy ``E_D - A``, as ``1/2 z^H H z``, z = u + iv.
 
     ``E_D = 1/2 (u^T S u + v^T S v)`` is the Dirichlet energy (cotangent stiffness
     S) and ``A = 1/2 sum_(i->j on the boundary) (u_i v_j - u_j v_i)`` the signed
     area of the image, a term that lives on the boundary only. Its minimizers
     satisfy Desbrun et al.'s natural conformal boundary conditions. The same
-    quadratic form as LSCM's, assembled from different pieces.
+    quadratic form as LSCM's, assembled from different pieces (and, like it, solved
+    in complex form: `conformal.hermitian`).
 
     Returns
     -------
-    Q : (2n, 2n) scipy.sparse.csr_matrix
+    H : (n, n) scipy.sparse.csr_matrix, complex128
     """
     n = len(V)
     S = cotangent_stiffness(V, F)
@@ -27,7 +28,7 @@ def dcp_matrix(V, F):
     # area form u^T C v: C_ij = 1/2 and C_ji = -1/2 for each boundary half-edge i -> j
     C = sp.coo_matrix((np.full(len(B), 0.5), (B[:, 0], B[:, 1])), shape=(n, n))
     C = (C - C.T).tocsr()
-    return sp.bmat([[S, -C], [-C.T, S]], format="csr")
+    return hermitian(S, -C)
 
 
 def dcp(V, F, pins=None, pin_uv=None):

@@ -26,4 +26,4 @@ def harmonic(V, F, boundary="circle", boundary_uv=None, loop=None):
     """
     loop, boundary_uv = resolve_boundary(V, F, boundary, boundary_uv, loop)
     # assemble the interior block of S directly (no full matrix to slice)
-    return FixedSolver.from_triplets(len(V), *cotangent_triplets(V, F), loop).solve(boundary_uv)
+    return FixedSolver.from_triplets(len(V), *cotangent_triplets(V, F, half=True), loop, half=True).solve(boundary_uv)

@@ -1,6 +1,6 @@
 """Least squares conformal maps (Levy, Petitjean, Ray and Maillot 2002)."""
 
-from .conformal import conformal_energy_matrix, solve_pinned
+from .conformal import conformal_triplets, solve_pinned
 
 
 def lscm(V, F, pins=None, pin_uv=None):
@@ -24,4 +24,4 @@ def lscm(V, F, pins=None, pin_uv=None):
     -------
     UV : (n, 2) float64
     """
-    return solve_pinned(conformal_energy_matrix(V, F), V, F, pins, pin_uv)
+    return solve_pinned(conformal_triplets(V, F), V, F, pins, pin_uv)

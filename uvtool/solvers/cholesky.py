@@ -1,7 +1,7 @@
 """Factor-once / solve-many sparse solvers.
 
-`SPDSolver` factors symmetric positive definite matrices (CHOLMOD through
-cholespy, or QDLDL's LDL^T); `LUSolver` is SuperLU for general square
+`SPDSolver` factors symmetric (or complex Hermitian) positive definite
+matrices (CHOLMOD through cvxopt or cholespy, or QDLDL's LDL^T); `LUSolver` is SuperLU for general square
 matrices (non-symmetric systems such as mean-value coordinates, KKT systems).
 """
 
@@ -35,36 +35,27 @@ def _quiet_stderr():
         os.close(saved)
 
 
-#: systems up to this size go to the simplicial LDL^T backend under ``backend="auto"``.
-#: Measured in benchmarks/solvers.py (docs/benchmarks.md): on disk-like meshes (what
-#: unwrap factors) LDL takes 0.45-0.8x of CHOLMOD's time from 10k to 200k unknowns; on
-#: closed, sphere-like meshes with more fill CHOLMOD's supernodal code wins from ~40k
-#: (LDL 1.3x slower at 41k, 2.6x at 164k). cholespy ships the reference BLAS, which
-#: limits CHOLMOD. Size alone is a crude rule; callers that know better pass `backend`.
-#: Lowered from 250k for atlases, whose charts of big closed meshes are curved: on spot
-#: subdivided twice (369k faces, charts of up to 185k LSCM unknowns) the segmentation took
-#: 34 s with 250k and 22 s with 20k; charts under 100k unknowns keep LDL (LSCM on
-#: mountain.obj, 51k unknowns: LDL 0.28 s, CHOLMOD 0.38 s).
-AUTO_LDL_MAX = 100_000
-
-
 class SPDSolver:
-    """Sparse Cholesky-type factorization of a symmetric positive definite matrix.
+    """Sparse Cholesky-type factorization of a symmetric (or Hermitian) positive definite matrix.
 
-    Two backends, one interface:
+    Three backends, one interface:
 
-    * ``"cholmod"``: CHOLMOD's supernodal Cholesky through cholespy;
-    * ``"ldl"``: QDLDL's AMD-ordered simplicial LDL^T (qdldl), which can also
-      refactor a matrix with the same pattern without redoing the ordering
-      (`refactor`), as SLIM does every iteration.
+    * ``"cholmod"``: CHOLMOD's supernodal Cholesky through cvxopt, whose wheels bundle
+      it with OpenBLAS; the only backend for complex Hermitian matrices (LSCM's
+      u + iv system) and the fastest at every size measured (benchmarks/solvers.py,
+      docs/benchmarks.md: 1.2-3x faster than QDLDL on disk Laplacians of 2k-25k
+      unknowns, 11x on a closed mesh of 164k);
+    * ``"cholespy"``: the same CHOLMOD through cholespy, which bundles the reference BLAS;
+    * ``"ldl"``: QDLDL's AMD-ordered simplicial LDL^T (qdldl).
 
-    ``"auto"`` picks ``ldl`` up to `AUTO_LDL_MAX` unknowns, ``cholmod`` above.
+    All three keep the symbolic analysis for `refactor` (same pattern, new values),
+    as SLIM needs every iteration. ``"auto"`` is ``"cholmod"``.
 
     Parameters
     ----------
-    A : (n, n) scipy.sparse matrix
-        Symmetric positive definite. Only one triangle is read.
-    backend : {"auto", "cholmod", "ldl"}
+    A : (n, n) scipy.sparse matrix, float64 or complex128
+        Symmetric (Hermitian if complex) positive definite. Only one triangle is read.
+    backend : {"auto", "cholmod", "cholespy", "ldl"}
 
     Raises
     ------
@@ -80,49 +71,143 @@ class SPDSolver:
     """
 
     def __init__(self, A, backend="auto"):
-        A = sp.csr_matrix(A)
+        A = sp.csc_matrix(A)
         if A.shape[0] != A.shape[1]:
             raise ValueError("matrix must be square")
-        self.n = A.shape[0]
-        self.backend = _pick(backend, self.n)
-        if self.backend == "ldl":
-            self._factor_ldl(sp.triu(A, format="csc"))
-        else:
-            L = sp.tril(A).tocoo()
-            self._factor_cholmod(L.row, L.col, L.data)
+        self._setup(A.shape[0], backend, np.iscomplexobj(A.data))
+        self._factor(sp.triu(A, format="csc"))
 
     @classmethod
     def from_upper(cls, U, backend="auto"):
-        """Factor the symmetric matrix whose upper triangle is the csc matrix U."""
+        """Factor the symmetric (Hermitian) matrix whose upper triangle is the csc matrix U."""
         self = cls.__new__(cls)
-        self.n = U.shape[0]
-        self.backend = _pick(backend, self.n)
-        if self.backend == "ldl":
-            self._factor_ldl(sp.csc_matrix(U))
-        else:
-            L = sp.coo_matrix(U).T
-            self._factor_cholmod(L.row, L.col, L.data)
+        U = sp.csc_matrix(U)
+        self._setup(U.shape[0], backend, np.iscomplexobj(U.data))
+        self._factor(U)
         return self
+
+    @classmethod
+    def from_triplets(cls, n, rows, cols, vals, backend="auto"):
+        """Factor the symmetric (Hermitian) matrix whose upper triangle has these COO triplets.
+
+        Duplicates are summed; every triplet must have ``rows <= cols``. The ``cholmod``
+        backend takes the triplets as they are (one assembly instead of two).
+        """
+        self = cls.__new__(cls)
+        vals = np.asarray(vals)
+        self._setup(n, backend, np.iscomplexobj(vals))
+        if self.backend != "cholmod":
+            self._factor(sp.csc_matrix((vals, (rows, cols)), shape=(n, n)))
+            return self
+        _check_finite(vals)
+        self._factor_cvxopt(rows, cols, vals)
+        return self
+
+    def _setup(self, n, backend, complex_):
+        self.n = n
+        self.dtype = np.complex128 if complex_ else np.float64
+        self.backend = "cholmod" if backend == "auto" else backend
+        if self.backend not in ("cholmod", "cholespy", "ldl"):
+            raise ValueError(f"unknown backend {backend!r}")
+        if complex_ and self.backend != "cholmod":
+            raise ValueError("complex Hermitian matrices need the cholmod backend")
+        self._symbolic = self._pattern = self._M = None
 
     def refactor(self, U, check=True):
         """New values in the same pattern (upper triangle, csc).
 
-        The ``ldl`` backend keeps its ordering and symbolic analysis; ``cholmod``
-        factors afresh. ``check=False`` skips the positive-definiteness test (it
-        copies the factor) for matrices that are SPD by construction.
+        ``cholmod`` and ``ldl`` keep their ordering and symbolic analysis; ``cholespy``
+        factors afresh. ``check=False`` skips the LDL backend's positive-definiteness test
+        (it copies the factor) and the cholmod backend's test of D (where CHOLMOD chose a
+        simplicial LDL^T) for matrices that are SPD by construction; cholespy always
+        detects a non-positive pivot.
         """
-        if self.backend != "ldl":
-            L = sp.coo_matrix(U).T
-            return self._factor_cholmod(L.row, L.col, L.data)
+        U = sp.csc_matrix(U)
         _check_finite(U.data)
-        self._solver.update(sp.csc_matrix(U), upper=True)
+        if self.backend == "ldl":
+            self._solver.update(U, upper=True)
+            if check:
+                self._check_ldl()
+        elif self.backend == "cholmod":
+            self._factor_cvxopt_csc(U, check)
+        else:
+            self._factor(U)
+
+    def _factor(self, U):
+        _check_finite(U.data)
+        if self.backend == "cholmod":
+            self._factor_cvxopt_csc(U)
+        elif self.backend == "ldl":
+            self._factor_ldl(U)
+        else:
+            L = sp.coo_matrix(U).T
+            self._factor_cholespy(L.row, L.col, L.data)
+
+    def _factor_cvxopt_csc(self, U, check=True):
+        """CHOLMOD on a csc upper triangle; the same canonical pattern again only swaps the values."""
+        import cvxopt
+
+        if not U.has_canonical_format:
+            U = U.copy()
+            U.sum_duplicates()
+        same = (self._symbolic is not None and self._pattern is not None
+                and np.array_equal(self._pattern[0], U.indptr) and np.array_equal(self._pattern[1], U.indices))
+        if not same:
+            self._symbolic = None
+            self._factor_cvxopt(U.indices, np.repeat(np.arange(self.n), np.diff(U.indptr)), U.data)
+            # cvxopt keeps explicit zeros, so its column-major values line up with U.data
+            self._pattern = (U.indptr.copy(), U.indices.copy()) if len(self._M.V) == U.nnz else None
+            return
+        self._M.V = cvxopt.matrix(np.asarray(U.data, dtype=self.dtype), tc=self._M.typecode)
+        self._numeric(check)
+
+    def _factor_cvxopt(self, rows, cols, vals):
+        """CHOLMOD through cvxopt on the upper triangle given as triplets (duplicates summed)."""
+        import cvxopt
+        import cvxopt.cholmod
+
+        tc = "z" if self.dtype == np.complex128 else "d"
+        self._M = cvxopt.spmatrix(cvxopt.matrix(np.asarray(vals, dtype=self.dtype), tc=tc),
+                                  cvxopt.matrix(np.asarray(rows, dtype=np.int64)),
+                                  cvxopt.matrix(np.asarray(cols, dtype=np.int64)), (self.n, self.n), tc)
+        self._pattern = None
+        opts = cvxopt.cholmod.options
+        saved = opts.get("supernodal")
+        # CHOLMOD_AUTO: simplicial LDL^T where the factor is too sparse for dense blocks to pay
+        # (tree-like meshes, small systems: 1.5x faster there), supernodal LL^T elsewhere
+        opts["supernodal"] = 1
+        try:
+            self._symbolic = cvxopt.cholmod.symbolic(self._M, uplo="U")
+        except (ValueError, TypeError) as exc:
+            raise ProcessingError(f"Cholesky factorization failed: {exc}") from None
+        finally:
+            if saved is None:
+                opts.pop("supernodal", None)
+            else:
+                opts["supernodal"] = saved
+        self._numeric()
+
+    def _numeric(self, check=True):
+        import cvxopt
+        import cvxopt.cholmod
+
+        try:
+            cvxopt.cholmod.numeric(self._M, self._symbolic)
+        except ArithmeticError:
+            raise ProcessingError("matrix is not positive definite (degenerate geometry?)") from None
+        except (ValueError, TypeError) as exc:
+            raise ProcessingError(f"Cholesky factorization failed: {exc}") from None
         if check:
-            self._check_ldl()
+            # a simplicial LDL^T does not stop at a negative pivot: test D (D = I for LL^T)
+            d = cvxopt.matrix(np.ones(self.n, dtype=self.dtype), tc=self._M.typecode)
+            cvxopt.cholmod.solve(self._symbolic, d, sys=6)
+            d = np.array(d).real
+            if not np.all(d > 0) or not np.all(np.isfinite(d)):
+                raise ProcessingError("matrix is not positive definite (degenerate geometry?)")
 
     def _factor_ldl(self, U):
         import qdldl
 
-        _check_finite(U.data)
         try:
             self._solver = qdldl.Solver(U, upper=True)
         except (ValueError, RuntimeError) as exc:
@@ -134,38 +219,39 @@ class SPDSolver:
         if not np.all(D > 0):
             raise ProcessingError("matrix is not positive definite (degenerate geometry?)")
 
-    def _factor_cholmod(self, rows, cols, vals):
+    def _factor_cholespy(self, rows, cols, vals):
         import cholespy
 
-        vals = np.ascontiguousarray(vals, dtype=np.float64)
-        _check_finite(vals)
         try:
             with _quiet_stderr():
                 self._solver = cholespy.CholeskySolverD(
                     self.n, np.ascontiguousarray(rows, dtype=np.int32), np.ascontiguousarray(cols, dtype=np.int32),
-                    vals, cholespy.MatrixType.COO)
+                    np.ascontiguousarray(vals, dtype=np.float64), cholespy.MatrixType.COO)
         except ValueError as exc:
             raise ProcessingError(f"Cholesky factorization failed: {exc}") from None
 
     def solve(self, b):
         """Solve A x = b for b of shape (n,) or (n, k); returns x of the same shape."""
-        b = np.asarray(b, dtype=np.float64)
+        b = np.asarray(b)
+        if np.iscomplexobj(b) and self.dtype == np.float64:  # real matrix: real and imaginary parts apart
+            return self.solve(b.real) + 1j * self.solve(b.imag)
+        dtype = self.dtype
         squeeze = b.ndim == 1
-        B = np.ascontiguousarray(b.reshape(self.n, -1))
-        if self.backend == "ldl":
+        B = np.asarray(b.reshape(self.n, -1), dtype=dtype)
+        if self.backend == "cholmod":
+            import cvxopt
+            import cvxopt.cholmod
+
+            Bc = cvxopt.matrix(B, tc="z" if dtype == np.complex128 else "d")
+            cvxopt.cholmod.solve(self._symbolic, Bc)
+            X = np.array(Bc, dtype=dtype).reshape(self.n, -1)
+        elif self.backend == "ldl":
             X = np.stack([self._solver.solve(B[:, j]) for j in range(B.shape[1])], axis=1)
         else:
+            B = np.ascontiguousarray(B)
             X = np.zeros_like(B)
             self._solver.solve(B, X)
         return X[:, 0] if squeeze else X
-
-
-def _pick(backend, n):
-    if backend == "auto":
-        return "ldl" if n <= AUTO_LDL_MAX else "cholmod"
-    if backend not in ("ldl", "cholmod"):
-        raise ValueError(f"unknown backend {backend!r}")
-    return backend
 
 
 def _check_finite(vals):

@@ -24,14 +24,14 @@ class FixedSolver:
 
     Parameters
     ----------
-    Q : (n, n) sparse
+    Q : (n, n) sparse, float64 or complex128
+        Complex: Hermitian, minimizing ``1/2 x^H Q x + Re(x^H c)`` (LSCM's u + iv form).
     known : (k,) int
         Indices of the fixed unknowns.
     spd : bool
         Whether ``Q_uu`` is symmetric positive definite.
-    backend : {"auto", "cholmod", "ldl"}
-        `SPDSolver`'s backend for ``Q_uu`` (CHOLMOD solves several right-hand sides at once,
-        so it pays off where one factor serves many solves).
+    backend : {"auto", "cholmod", "cholespy", "ldl"}
+        `SPDSolver`'s backend for ``Q_uu``.
     """
 
     def __init__(self, Q, known, spd=True, backend="auto"):
@@ -51,12 +51,23 @@ class FixedSolver:
             self.factor = SPDSolver(self.Q_uu, backend=backend) if spd else LUSolver(self.Q_uu)
 
     @classmethod
-    def from_triplets(cls, n, rows, cols, vals, known):
-        """SPD `FixedSolver` built straight from COO triplets of a symmetric Q.
+    def from_triplets(cls, n, rows, cols, vals, known, half=False):
+        """SPD `FixedSolver` built straight from COO triplets of a symmetric (Hermitian) Q.
 
-        Assembles only the upper triangle of the free block and the free-known
-        block, skipping the full matrix and its slicing (the fast path for a
-        freshly assembled Laplacian).
+        Assembles only the upper triangle of the free block (handed to the
+        factorization as triplets) and the free-known block, skipping the full matrix
+        and its slicing (the fast path for a freshly assembled Laplacian).
+
+        Parameters
+        ----------
+        n : int
+        rows, cols : (t,) int64
+        vals : (t,) float64 or complex128
+            Duplicates are summed. With ``half=False`` the triplets hold every entry of
+            Q; with ``half=True`` each off-diagonal triplet (i, j, v) stands for both
+            ``Q_ij = v`` and ``Q_ji = conj(v)`` (half the triplets to assemble), diagonal
+            ones once.
+        known : (k,) int
         """
         self = cls.__new__(cls)
         self.n = n
@@ -64,30 +75,38 @@ class FixedSolver:
         free = np.ones(n, dtype=bool)
         free[self.known] = False
         self.unknown = np.flatnonzero(free)
-        local = np.full(n, -1, dtype=np.int64)
-        local[self.unknown] = np.arange(len(self.unknown))
-        local_known = np.full(n, -1, dtype=np.int64)
-        local_known[self.known] = np.arange(len(self.known))
-        fr, fc = free[rows], free[cols]
-        uu = fr & fc & (rows <= cols)
-        uk = fr & ~fc
-        nu = len(self.unknown)
-        self.Q_uk = sp.csr_matrix((vals[uk], (local[rows[uk]], local_known[cols[uk]])), shape=(nu, len(self.known)))
-        self.factor = None
-        if nu:
-            U = sp.csc_matrix((vals[uu], (local[rows[uu]], local[cols[uu]])), shape=(nu, nu))
-            U.eliminate_zeros()  # exactly cancelled entries would only add fill
-            self.factor = SPDSolver.from_upper(U)
+        nu, nk = len(self.unknown), len(self.known)
+        # local index of each unknown among the free ones (>= 0) or the known ones (< 0: -1 - index)
+        local = np.empty(n, dtype=np.int64)
+        local[self.unknown] = np.arange(nu)
+        local[self.known] = -1 - np.arange(nk)
+        lr, lc = local[rows], local[cols]
+        if half:
+            lo, hi = np.minimum(lr, lc), np.maximum(lr, lc)
+            uu = lo >= 0
+            uk = (lo < 0) & (hi >= 0)  # one end free (hi), the other known (lo)
+            ur, uc, kr, kc = lo[uu], hi[uu], hi[uk], -1 - lo[uk]
+            uu_vals, uk_vals = vals[uu], vals[uk]
+            if np.iscomplexobj(vals):  # Hermitian: the mirrored entry of (i, j) is conj(v)
+                uu_vals = np.where(lr[uu] > lc[uu], np.conj(uu_vals), uu_vals)
+                uk_vals = np.where(lr[uk] > lc[uk], uk_vals, np.conj(uk_vals))
+        else:
+            uu = (lr >= 0) & (lc >= lr)  # both free, upper triangle (local order is global order)
+            uk = (lr >= 0) & (lc < 0)
+            ur, uc, kr, kc = lr[uu], lc[uu], lr[uk], -1 - lc[uk]
+            uu_vals, uk_vals = vals[uu], vals[uk]
+        self.Q_uk = sp.csr_matrix((uk_vals, (kr, kc)), shape=(nu, nk))
+        self.factor = SPDSolver.from_triplets(nu, ur, uc, uu_vals) if nu else None
         return self
 
     def solve(self, values, c=None):
         """Minimizer with ``x[known] = values``; values (k,) or (k, d), c like x or None."""
-        values = np.asarray(values, dtype=np.float64)
+        values = np.asarray(values)
         shape = (self.n,) + values.shape[1:]
         rhs = -(self.Q_uk @ values)
         if c is not None:
-            rhs = rhs - np.asarray(c, dtype=np.float64)[self.unknown]
-        x = np.empty(shape)
+            rhs = rhs - np.asarray(c)[self.unknown]
+        x = np.empty(shape, dtype=np.result_type(values.dtype, rhs.dtype, np.float64))
         x[self.known] = values
         x[self.unknown] = self.factor.solve(rhs) if self.factor is not None else rhs
         return x

@@ -29,8 +29,8 @@ def boundary_loops(F):
     B = boundary_edges(F)
     if len(B) == 0:
         return []
-    src = B[:, 0]
-    if len(np.unique(src)) != len(src):
+    src = B[:, 0]  # sorted: boundary_edges returns row-major order
+    if np.any(src[1:] == src[:-1]):
         _, counts = np.unique(src, return_counts=True)
         raise ValueError(f"{int(np.sum(counts > 1))} boundary vertices are pinch points")
     n = int(max(src.max(), B[:, 1].max())) + 1

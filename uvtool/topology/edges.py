@@ -1,7 +1,6 @@
 """Edges of a triangle mesh."""
 
 import numpy as np
-import scipy.sparse as sp
 
 
 def directed_edges(F):
@@ -37,17 +36,30 @@ def edge_face_counts(F):
 def boundary_edges(F, n=None):
     """Directed boundary half-edges (consistent with face orientation), (b, 2) int64.
 
-    A boundary edge is one used by exactly one face. Counted with sparse
-    matrices (linear-time COO to CSR) rather than a sort of all edges: with A the
-    directed half-edge counts, ``A .* (A + A^T)`` is 1 exactly on boundary half-edges
-    (2 on interior ones, more on non-manifold or inconsistently oriented ones).
+    A boundary edge is one used by exactly one face (an edge used twice, by
+    consistently or inconsistently oriented faces, or more often is not). One int64
+    key per half-edge, ``(min * n + max) * 2 + (i > j)``, sorted: the two half-edges
+    of an edge become neighbours and a key with no neighbour of the same edge is a
+    boundary half-edge. The stable sort (timsort) is several times faster than the
+    default one here because face lists come in long ordered runs.
     Returned in row-major (source, target) order.
     """
     if len(F) == 0:
         return np.zeros((0, 2), dtype=np.int64)
+    F = np.asarray(F, dtype=np.int64)
     n = int(F.max()) + 1 if n is None else n
-    H = directed_edges(F)
-    A = sp.csr_matrix((np.ones(len(H)), (H[:, 0], H[:, 1])), shape=(n, n))
-    E = A.multiply(A + A.T).tocoo()
-    keep = E.data == 1
-    return np.stack([E.row[keep], E.col[keep]], axis=1).astype(np.int64)
+    i = F.ravel()
+    j = F[:, [1, 2, 0]].ravel()
+    key = (np.minimum(i, j) * n + np.maximum(i, j)) * 2 + (i > j)
+    key.sort(kind="stable")
+    edge = key >> 1
+    same = edge[1:] == edge[:-1]
+    single = np.ones(len(key), dtype=bool)
+    single[1:] &= ~same
+    single[:-1] &= ~same
+    key = key[single]
+    lo, hi = np.divmod(key >> 1, n)
+    flip = (key & 1).astype(bool)
+    src, dst = np.where(flip, hi, lo), np.where(flip, lo, hi)
+    order = np.argsort(src * n + dst, kind="stable")
+    return np.stack([src[order], dst[order]], axis=1)
