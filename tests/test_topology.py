@@ -91,3 +91,42 @@ def test_boundary_edges_match_a_loop_on_messy_meshes(seed):
     V, Fd = synthetic.bumpy_disk(rings=6)
     assert boundary_edges(Fd).tolist() == [list(h) for h in _boundary_edges_loop(Fd)]
 
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_unique_inverse_matches_numpy(seed):
+    from uvtool.sorting import unique_inverse
+
+    rng = np.random.default_rng(seed)
+    key = np.concatenate([rng.integers(0, 50, 300), np.arange(100, 0, -1), [7, 7, 7]])
+    u, inv = unique_inverse(key)
+    ru, rinv = np.unique(key, return_inverse=True)
+    assert np.array_equal(u, ru) and np.array_equal(inv, rinv.ravel()) and np.array_equal(u[inv], key)
+    assert [len(a) for a in unique_inverse(np.zeros(0, dtype=np.int64))] == [0, 0]
+
+
+def test_long_boundaries_searched_like_the_walk(monkeypatch):
+    """The compiled depth-first search gives the pointer walk's loops (order, starts, direction)."""
+    from uvtool.topology import boundary as bmod
+
+    V, F = synthetic.bumpy_disk(rings=12)
+    rng = np.random.default_rng(5)
+    used = np.zeros(len(V), dtype=bool)
+    used[boundary_loops(F)[0]] = True
+    holes = []  # stars of interior vertices far apart: separate holes, no pinch points
+    for v in rng.permutation(len(V)):
+        star = np.flatnonzero((F == v).any(axis=1))
+        ring2 = np.unique(F[np.isin(F, np.unique(F[star])).any(axis=1)])
+        if not used[ring2].any():
+            used[ring2] = True
+            holes.append(star)
+    assert len(holes) > 8
+    for Fm in (F, np.delete(F, np.concatenate(holes), axis=0), np.delete(F, np.concatenate(holes[:3]), axis=0)):
+        monkeypatch.setattr(bmod, "LONG_BOUNDARY", 10 ** 9)
+        walked = bmod.boundary_loops(Fm)
+        monkeypatch.setattr(bmod, "LONG_BOUNDARY", 0)
+        monkeypatch.setattr(bmod, "SEARCH_MAX_LOOPS", 10 ** 9)
+        searched = bmod.boundary_loops(Fm)
+        assert [w.tolist() for w in walked] == [s.tolist() for s in searched]
+    with pytest.raises(ValueError):  # a chain 0 -> 1 -> 2, not a loop
+        bmod._ordered_by_search(np.array([0, 1]), np.array([1, 2]))

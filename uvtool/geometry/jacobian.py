@@ -103,13 +103,22 @@ def closest_rotations(J):
     return _rot(np.arctan2(J[:, 1, 0] - J[:, 0, 1], J[:, 0, 0] + J[:, 1, 1]))
 
 
+def gram(G):
+    """Per-face Gram matrices ``G_f G_f^T`` of the hat-function gradients, (m, 3, 3).
+
+    Written as two broadcast products: several times faster than the equivalent einsum.
+    """
+    g0, g1 = G[:, :, 0], G[:, :, 1]
+    return g0[:, :, None] * g0[:, None, :] + g1[:, :, None] * g1[:, None, :]
+
+
 def assemble_scalar_stiffness(G, w, F, n):
     """Assemble ``sum_f w_f * G_f G_f^T`` into an (n, n) matrix (COO triplets summed).
 
     With ``w`` the face areas this is the cotangent stiffness S of the notes.
     Returns (rows, cols, vals) triplets so callers can place blocks themselves.
     """
-    K = np.einsum("fki,fli->fkl", G, G) * w[:, None, None]
+    K = gram(G) * w[:, None, None]
     rows = np.repeat(F, 3, axis=1).ravel()
     cols = np.tile(F, (1, 3)).ravel()
     return rows, cols, K.ravel()

@@ -1,8 +1,11 @@
 """Discrete harmonic map: cotangent weights with a fixed boundary."""
 
-from ..operators.cotangent import cotangent_triplets
+import numpy as np
+
+from ..operators.cotangent import cotangent_edge_weights, edge_triplets
 from ..solvers import FixedSolver
-from .common import resolve_boundary
+from ..topology import boundary_half_edges, loops_from_edges
+from .boundary import SHAPES
 
 
 def harmonic(V, F, boundary="circle", boundary_uv=None, loop=None):
@@ -24,6 +27,16 @@ def harmonic(V, F, boundary="circle", boundary_uv=None, loop=None):
     -------
     UV : (n, 2) float64
     """
-    loop, boundary_uv = resolve_boundary(V, F, boundary, boundary_uv, loop)
+    # one sort of the edge keys serves the cotangent weights per edge and the boundary
+    E, w, he_to_edge = cotangent_edge_weights(V, F)
+    if loop is None:
+        loops = loops_from_edges(boundary_half_edges(F, he_to_edge, len(E)))
+        if not loops:
+            raise ValueError("mesh has no boundary")
+        loop = loops[0]
+    loop = np.asarray(loop, dtype=np.int64)
+    if boundary_uv is None:
+        boundary_uv = SHAPES[boundary](V, loop)
     # assemble the interior block of S directly (no full matrix to slice)
-    return FixedSolver.from_triplets(len(V), *cotangent_triplets(V, F, half=True), loop, half=True).solve(boundary_uv)
+    solver = FixedSolver.from_triplets(len(V), *edge_triplets(E, w, len(V)), loop, half=True)
+    return solver.solve(np.asarray(boundary_uv, dtype=np.float64))

@@ -8,6 +8,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..geometry import jacobians, local_gradients, svd_2x2
+from ..geometry.jacobian import gram
 from ..operators.geometry import signed_doublearea_2d
 from ..solvers import SPDSolver, TripletPattern
 from .tutte import tutte
@@ -69,7 +70,7 @@ class _Proxy:
     def __init__(self, G, A, F, n):
         self.n = n
         m = len(F)
-        K = (np.einsum("fki,fli->fkl", G, G) * A[:, None, None]).reshape(m, 9)
+        K = (gram(G) * A[:, None, None]).reshape(m, 9)
         rows = np.repeat(F, 3, axis=1).ravel()
         cols = np.tile(F, (1, 3)).ravel()
         face = np.repeat(np.arange(m), 9)

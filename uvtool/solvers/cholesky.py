@@ -14,6 +14,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..errors import ProcessingError
+from ..sorting import unique_inverse
 
 
 @contextlib.contextmanager
@@ -289,8 +290,7 @@ class TripletPattern:
         rows = np.asarray(rows, dtype=np.int64)
         cols = np.asarray(cols, dtype=np.int64)
         key = cols * n + rows  # column-major order is CSC order
-        uniq, self._slot = np.unique(key, return_inverse=True)
-        self._slot = self._slot.ravel()
+        uniq, self._slot = unique_inverse(key)
         self.n = n
         self.indices = (uniq % n).astype(np.int32)
         c = uniq // n

@@ -1,8 +1,16 @@
 """Boundary loops."""
 
 import numpy as np
+import scipy.sparse as sp
 
 from .edges import boundary_edges
+
+
+#: from this many boundary edges on (and for at most `SEARCH_MAX_LOOPS` loops), loops are
+#: ordered by scipy's compiled depth-first search instead of a Python pointer walk
+#: (~0.25 us a step): hilbert.obj's 4,618-vertex boundary 1.2 -> 0.5 ms.
+LONG_BOUNDARY = 2000
+SEARCH_MAX_LOOPS = 32
 
 
 def boundary_loops(F):
@@ -26,7 +34,11 @@ def boundary_loops(F):
         If a boundary vertex has more than one outgoing boundary edge (a pinch
         vertex), where loops are ambiguous.
     """
-    B = boundary_edges(F)
+    return loops_from_edges(boundary_edges(F))
+
+
+def loops_from_edges(B):
+    """`boundary_loops` from the directed boundary half-edges B (b, 2), in row-major order."""
     if len(B) == 0:
         return []
     src = B[:, 0]  # sorted: boundary_edges returns row-major order
@@ -36,8 +48,17 @@ def boundary_loops(F):
     n = int(max(src.max(), B[:, 1].max())) + 1
     nxt = np.full(n, -1, dtype=np.int64)
     nxt[src] = B[:, 1]
+    loops = _ordered_by_search(src, B[:, 1]) if len(src) >= LONG_BOUNDARY else None
+    if loops is None:
+        loops = _walk(nxt, src)
+    loops.sort(key=lambda L: (-len(L), int(L[0])))
+    return loops
+
+
+def _walk(nxt, src):
+    """Loops by following the pointers in Python, each from its smallest vertex."""
     nxt_list = nxt.tolist()  # plain ints: the pointer walk below is a tight Python loop
-    visited = np.zeros(n, dtype=bool)
+    visited = np.zeros(len(nxt), dtype=bool)
     loops = []
     for start in np.sort(src).tolist():
         if visited[start]:
@@ -54,5 +75,27 @@ def boundary_loops(F):
             raise ValueError("boundary edges do not form closed loops")
         visited[arr] = True
         loops.append(arr)
-    loops.sort(key=lambda L: (-len(L), int(L[0])))
     return loops
+
+
+def _ordered_by_search(src, dst):
+    """The same loops by depth-first search of the boundary graph; None for many loops.
+
+    ``src`` sorted and unique. Each vertex must be entered exactly once (every edge
+    then lies on a closed loop); a depth-first search from a loop's smallest vertex
+    visits it in loop order.
+    """
+    from scipy.sparse.csgraph import connected_components, depth_first_order
+
+    k = len(src)
+    local = np.full(int(max(src.max(), dst.max())) + 1, -1, dtype=np.int64)
+    local[src] = np.arange(k)
+    succ = local[dst]
+    if np.any(succ < 0) or np.any(np.bincount(succ, minlength=k) != 1):
+        raise ValueError("boundary edges do not form closed loops")
+    G = sp.csr_matrix((np.ones(k), (np.arange(k), succ)), shape=(k, k))
+    n_loops, label = connected_components(G, directed=True, connection="weak")
+    if n_loops > SEARCH_MAX_LOOPS:
+        return None
+    starts = np.unique(label, return_index=True)[1]  # first in vertex order: the smallest vertex
+    return [src[depth_first_order(G, s, directed=True, return_predecessors=False)] for s in starts]

@@ -2,6 +2,8 @@
 
 import numpy as np
 
+from ..sorting import unique_inverse
+
 
 def directed_edges(F):
     """Directed half-edges (i -> j) of each face, (3m, 2) int64; half-edge k of face f is row k*m + f."""
@@ -18,13 +20,25 @@ def unique_edges(F):
     he_to_edge : (3m,) int64
         Index into E of each half-edge of `directed_edges`.
     """
-    H = np.sort(directed_edges(F), axis=1)
+    H = directed_edges(F).astype(np.int64, copy=False)
     n = int(F.max()) + 1 if len(F) else 1
     # one int64 key per edge: a 1D unique is much faster than a row-wise one
-    key = H[:, 0].astype(np.int64) * n + H[:, 1]
-    uniq, inv = np.unique(key, return_inverse=True)
+    key = np.minimum(H[:, 0], H[:, 1]) * n + np.maximum(H[:, 0], H[:, 1])
+    uniq, inv = unique_inverse(key)
     E = np.stack([uniq // n, uniq % n], axis=1)
-    return E, inv.ravel()
+    return E, inv
+
+
+def boundary_half_edges(F, he_to_edge, n_edges):
+    """`boundary_edges` from `unique_edges`' half-edge map, without another sort, (b, 2) int64.
+
+    For callers that need the unique edges anyway: a half-edge whose edge has no
+    other half-edge is on the boundary.
+    """
+    once = np.bincount(he_to_edge, minlength=n_edges)[he_to_edge] == 1
+    H = directed_edges(F)[once]
+    n = int(F.max()) + 1 if len(F) else 1
+    return H[np.argsort(H[:, 0] * n + H[:, 1], kind="stable")]
 
 
 def edge_face_counts(F):
