@@ -33,12 +33,16 @@ iterates of ``slim(iterations=k)`` are exactly the first k iterates of any longe
 run. So a first run (15 iterations, then 40 if E10 is not reached) gives the
 energy after every iteration (``info["energy"]``) and the first k with energy <=
 E10; a second run with ``iterations=k`` is then timed (its final energy is
-checked against the first run's). Both our time and libigl's start from the
-given UV0 and include all setup; computing UV0 (Tutte) is listed separately.
+checked against the first run's), and where libigl's 10 iterations take under
+10 s, that run and libigl's are timed again one after the other (7 rounds under
+0.3 s, else 3; best of each, libigl's best over both modes). Both our time and
+libigl's start from the given UV0 and include all setup; computing UV0 (Tutte)
+is listed separately.
 
-Timing: best of 3 for runs under 1 s, a single run otherwise (both sides),
-except the harmonic / LSCM comparison of step 2: ours, libigl and the own
-system are run one after the other, 3 rounds, best of each, on every mesh
+Timing: best of 7 for runs under 0.3 s, of 3 under 1 s, a single run otherwise
+(both sides), except the harmonic / LSCM comparison of step 2: ours, libigl and
+the own system are run one after the other, 9 rounds on meshes under 100k faces
+and 3 above, best of each
 (single runs of the 2-3 s large-mesh solves varied by +-30% from run to run,
 and timing them minutes apart let the machine's speed drift into the ratios).
 The "every method" table keeps its own (step 1) times.
@@ -62,22 +66,30 @@ from uvtool.metrics import distortion_metrics
 from uvtool.operators import cotangent_stiffness
 from uvtool.operators.geometry import signed_doublearea_2d
 from uvtool.param import METHODS
-from uvtool.param.boundary import map_boundary
-from uvtool.param.conformal import conformal_energy_matrix, default_pins
+from uvtool.operators.cotangent import cotangent_edge_weights, edge_triplets
+from uvtool.param.boundary import boundary_to_circle
+from uvtool.param.conformal import conformal_energy_matrix, conformal_triplets, default_pins
 from uvtool.param.slim import slim, symmetric_dirichlet
 from uvtool.param.tutte import tutte
-from uvtool.solvers import SPDSolver
-from uvtool.topology import boundary_loops
+from uvtool.solvers import FixedSolver, SPDSolver
+from uvtool.topology import boundary_half_edges, boundary_loops, loops_from_edges
 
 MESH_EXTS = {".obj", ".off", ".ply", ".stl", ".glb", ".gltf"}
 REPEAT_UNDER = 1.0  # best of 3 below this many seconds, single run above
+SHORT = 0.3  # best of 7 below this many seconds: the small meshes' runs vary by +-40% otherwise
 SLIM_ITERS = (15, 40)  # trajectory runs for "time to reach"
-ROUNDS = 3  # interleaved rounds (ours, libigl, own system) for harmonic and LSCM, on every mesh
+ROUNDS = 3  # interleaved rounds (ours, libigl, own system) for harmonic and LSCM
+SHORT_ROUNDS = 9  # the same on meshes under SHORT_FACES faces, whose solves take milliseconds
+SHORT_FACES = 100_000
+SLIM_INTERLEAVE_UNDER = 10.0  # SLIM comparisons whose libigl run is shorter are re-timed interleaved
 
 
 def t1(fn):
-    """Best of 3 if the first run is under a second, else one run: (seconds, result)."""
-    t, r, _ = timed(fn, repeat_under=REPEAT_UNDER)
+    """Best of 7 if the first run is under SHORT, of 3 if under a second, else one run: (seconds, result)."""
+    t, r, _ = timed(fn, repeats=1)
+    if t < REPEAT_UNDER:
+        t2, r, _ = timed(fn, repeats=6 if t < SHORT else 2)
+        t = min(t, t2)
     return t, r
 
 
@@ -165,35 +177,49 @@ def igl_slim(V, F, UV0, iterations):
 # ---------------------------------------------------------------- own systems
 
 def harmonic_breakdown(V, F):
-    """Times of the pieces of `harmonic` and of its own factor + solve (all best-of-3 when short)."""
+    """Times of the pieces `harmonic` runs, and its own system (all best-of-3 when short).
+
+    Pieces: edges = `cotangent_edge_weights` (the one sort of the edge keys, and the
+    weights); boundary = boundary half-edges, loops and the circle; factor = the free
+    block assembled from the edge triplets and factored (`FixedSolver.from_triplets`);
+    solve. The own system: the interior block sliced from `cotangent_stiffness`, then
+    ``SPDSolver`` + one solve with the same right-hand side.
+    """
     out = {}
-    out["boundary"], (loop, pos) = t1(lambda: map_boundary(V, F, "circle"))
-    out["assembly"], S = t1(lambda: cotangent_stiffness(V, F))
-    out["slicing"], (Suu, Suk, _) = t1(lambda: free_block(S, loop))
+    n = len(V)
+    out["edges"], (E, w, inv) = t1(lambda: cotangent_edge_weights(V, F))
+
+    def boundary():
+        loop = loops_from_edges(boundary_half_edges(F, inv, len(E)))[0]
+        return loop, boundary_to_circle(V, loop)
+
+    out["boundary"], (loop, pos) = t1(boundary)
+    out["factor"], fixed = t1(lambda: FixedSolver.from_triplets(n, *edge_triplets(E, w, n), loop, half=True))
+    out["solve"], _ = t1(lambda: fixed.solve(pos))
+    Suu, Suk, _ = free_block(cotangent_stiffness(V, F), loop)
     rhs = -(Suk @ pos)
-    out["factor"], solver = t1(lambda: SPDSolver(Suu))
-    out["solve"], _ = t1(lambda: solver.solve(rhs))
     out["own_fn"] = lambda: SPDSolver(Suu).solve(rhs)
-    out["n_system"], out["backend"] = Suu.shape[0], solver.backend
+    out["n_system"], out["backend"] = Suu.shape[0], fixed.factor.backend
     return out
 
 
 def lscm_breakdown(V, F):
+    """The same for `lscm`: boundary = loop + pins, edges = `conformal_triplets`, factor, solve."""
     out = {}
+    n = len(V)
 
     def pins():
         return default_pins(V, boundary_loops(F)[0])
 
     out["boundary"], (p, puv) = t1(pins)
-    out["assembly"], Q = t1(lambda: conformal_energy_matrix(V, F))
-    known = np.asarray(p)
+    out["edges"], trip = t1(lambda: conformal_triplets(V, F))
     vals = puv[:, 0] + 1j * puv[:, 1]
-    out["slicing"], (Quu, Quk, _) = t1(lambda: free_block(Q, known))
+    out["factor"], fixed = t1(lambda: FixedSolver.from_triplets(n, *trip, p, half=True))
+    out["solve"], _ = t1(lambda: fixed.solve(vals))
+    Quu, Quk, _ = free_block(conformal_energy_matrix(V, F), np.asarray(p))
     rhs = -(Quk @ vals)
-    out["factor"], solver = t1(lambda: SPDSolver(Quu))
-    out["solve"], _ = t1(lambda: solver.solve(rhs))
     out["own_fn"] = lambda: SPDSolver(Quu).solve(rhs)
-    out["n_system"], out["backend"] = Quu.shape[0], solver.backend
+    out["n_system"], out["backend"] = Quu.shape[0], fixed.factor.backend
     out["pins"], out["pin_uv"] = p, puv
     return out
 
@@ -259,10 +285,11 @@ def main(argv=None):
     print(f"- meshes from {args.mesh_dir}; large disk: {large_desc or 'none'}")
     for name, why in skipped:
         print(f"- skipped {name}: {why}")
-    print("- SPDSolver backend=auto: CHOLMOD through cvxopt (supernodal, OpenBLAS); LSCM solves the n x n"
+    print("- SPDSolver backend=auto: CHOLMOD through cvxopt (OpenBLAS; supernodal or simplicial, as CHOLMOD picks); LSCM solves the n x n"
           " complex Hermitian form of the conformal energy")
-    print("- times: best of 3 for runs under 1 s, single run otherwise, except harmonic/LSCM vs libigl vs own system: "
-          f"{ROUNDS} interleaved rounds, best of each, on every mesh; metrics of the raw map (before fitting)\n")
+    print(f"- times: best of 7 for runs under {SHORT} s, of 3 under {REPEAT_UNDER:.0f} s, single run otherwise, except "
+          f"harmonic/LSCM vs libigl vs own system: {SHORT_ROUNDS} interleaved rounds (meshes under {SHORT_FACES:,} "
+          f"faces) or {ROUNDS}, best of each; metrics of the raw map (before fitting)\n")
     sys.stdout.flush()
 
     method_rows, linear_rows, breakdown_rows, slim_rows = [], [], [], []
@@ -287,12 +314,13 @@ def main(argv=None):
         print(f"<!-- {tag}: methods done at {time.perf_counter() - t_start:.0f} s -->", file=sys.stderr, flush=True)
 
         # 2. harmonic and lscm against libigl and their own systems
+        rounds = SHORT_ROUNDS if nf < SHORT_FACES else ROUNDS
         diam = float(np.linalg.norm(V.max(axis=0) - V.min(axis=0)))
         try:
             hb = harmonic_breakdown(V, F)
             harmonic = METHODS["harmonic"].func
             (t_our, t_igl, hb["own"]), (UV_our, UV_igl, _) = interleaved(
-                [lambda: harmonic(V, F), lambda: igl_harmonic(V, F), hb["own_fn"]], ROUNDS)
+                [lambda: harmonic(V, F), lambda: igl_harmonic(V, F), hb["own_fn"]], rounds)
             m_igl = distortion_metrics(V, F, UV_igl)
             m_our = distortion_metrics(V, F, UV_our)
             agree = f"stretch_l2 {fmt(m_our['stretch_l2'], 6)} vs {fmt(m_igl['stretch_l2'], 6)}"
@@ -307,7 +335,7 @@ def main(argv=None):
             lb = lscm_breakdown(V, F)
             lscm = METHODS["lscm"].func
             (t_our, t_igl, lb["own"]), (UV_our, UV_igl, _) = interleaved(
-                [lambda: lscm(V, F), lambda: igl_lscm(V, F, lb["pins"], lb["pin_uv"]), lb["own_fn"]], ROUNDS)
+                [lambda: lscm(V, F), lambda: igl_lscm(V, F, lb["pins"], lb["pin_uv"]), lb["own_fn"]], rounds)
             dev = float(np.abs(UV_igl - UV_our).max()) / diam
             linear_rows.append([mesh, nf, "lscm", seconds(t_our), seconds(t_igl), ratio(t_our, t_igl),
                                 seconds(lb["own"]), ratio(t_our, lb["own"]), f"{lb['n_system']} {lb['backend']}",
@@ -324,17 +352,28 @@ def main(argv=None):
             t_tutte, UV0 = t1(lambda: slim_start(V, F, energy.A))
             t_igl, UV_igl = t1(lambda: igl_slim(V, F, UV0, 10))
             E_igl = energy(UV_igl)
-            row = [mesh, nf, seconds(t_tutte), fmt(energy(UV0), 6), seconds(t_igl), fmt(E_igl, 7)]
-            res = {}
+            res, cells = {}, []
             for solve in ("block", "exact"):
                 r = res[solve] = time_to_reach(V, F, UV0, E_igl, solve)
                 if "warning" in r:
                     print(f"warning: {mesh} slim {solve}: {r['warning']}", file=sys.stderr)
+                if r["reached"] and t_igl < SLIM_INTERLEAVE_UNDER:
+                    # ours to E10 and libigl's 10 iterations one after the other: the machine's
+                    # speed drifts by tens of percent over a minute, which a ratio of times
+                    # taken apart would carry
+                    k = r["k"]
+                    (t_o, t_i), _ = interleaved(
+                        [lambda: slim(V, F, iterations=k, tol=0.0, init=UV0, solve=solve),
+                         lambda: igl_slim(V, F, UV0, 10)], 7 if t_igl < SHORT else 3)
+                    r["time"], t_igl = min(r["time"], t_o), min(t_igl, t_i)
+            for solve in ("block", "exact"):
+                r = res[solve]
                 if r["reached"]:
-                    row += [fmt(r["E10"], 7), r["k"], seconds(r["time"]), ratio(r["time"], t_igl)]
+                    cells += [fmt(r["E10"], 7), r["k"], seconds(r["time"]), ratio(r["time"], t_igl)]
                 else:
-                    row += [fmt(r["E10"], 7), f"not in {r['iterations_run']} (best {fmt(r['best'], 7)})",
-                            f">{seconds(r['time_run'])}", "-"]
+                    cells += [fmt(r["E10"], 7), f"not in {r['iterations_run']} (best {fmt(r['best'], 7)})",
+                              f">{seconds(r['time_run'])}", "-"]
+            row = [mesh, nf, seconds(t_tutte), fmt(energy(UV0), 6), seconds(t_igl), fmt(E_igl, 7)] + cells
             slim_rows.append(row)
             targets["slim"].append((mesh, t_igl, t_tutte, res))
         except Exception:  # noqa: BLE001
@@ -347,15 +386,17 @@ def main(argv=None):
     print("\n## Harmonic and LSCM vs libigl and vs their own linear system\n")
     print("`own system` = `SPDSolver(A_free)` + one `solve` of the system the method factors (matrix built and "
           "sliced outside the timing); `ours / own` is the method's total over that. The three are timed in "
-          f"{ROUNDS} interleaved rounds (best of each), so `ours s` can differ a little from the table above.\n")
+          f"{SHORT_ROUNDS} (under {SHORT_FACES:,} faces) or {ROUNDS} interleaved rounds (best of each), so `ours s` "
+          "can differ a little from the table above.\n")
     print(table(["mesh", "F", "method", "ours s", "libigl s", "ours / libigl", "own system s", "ours / own",
                  "system n, backend", "agreement with libigl"], linear_rows))
     print("\n## Where harmonic's and LSCM's time goes (seconds)\n")
-    print("boundary = boundary loop + circle placement (harmonic) or loop + pins (LSCM); assembly = "
-          "`cotangent_stiffness` / `conformal_energy_matrix`; slicing = the free block as `FixedSolver` takes it; "
-          "rest = total - the listed pieces.\n")
-    print(table(["mesh", "method", "total", "boundary", "assembly", "slicing", "factor", "solve", "rest"],
-                breakdown_rows))
+    print("The pieces each method runs, timed apart: edges = `cotangent_edge_weights` (harmonic: one sort of the "
+          "edge keys and the weights) / `conformal_triplets` (LSCM); boundary = boundary half-edges, loop and circle "
+          "(harmonic) or loop and pins (LSCM); factor = the free block assembled from triplets and factored "
+          "(`FixedSolver.from_triplets`); rest = total - the listed pieces (negative when the pieces, timed apart "
+          "with warm caches, add up to more than the whole).\n")
+    print(table(["mesh", "method", "total", "edges", "boundary", "factor", "solve", "rest"], breakdown_rows))
     print("\n## SLIM: our time to reach libigl's 10-iteration energy\n")
     print("E = our symmetric Dirichlet (area-weighted mean of s1^2+s2^2+s1^-2+s2^-2 on the raw map). Both start "
           "from the same UV0 (scaled Tutte; its time is listed, not included). `it` = iterations our slim needs "
@@ -397,8 +438,8 @@ def main(argv=None):
 
 
 def _breakdown_row(mesh, method, total, b):
-    pieces = b["boundary"] + b["assembly"] + b["slicing"] + b["factor"] + b["solve"]
-    return [mesh, method, seconds(total), seconds(b["boundary"]), seconds(b["assembly"]), seconds(b["slicing"]),
+    pieces = b["edges"] + b["boundary"] + b["factor"] + b["solve"]
+    return [mesh, method, seconds(total), seconds(b["edges"]), seconds(b["boundary"]),
             seconds(b["factor"]), seconds(b["solve"]), seconds(total - pieces)]
 
 

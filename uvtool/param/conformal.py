@@ -63,6 +63,8 @@ def hermitian(S, X):
 def real_form(H):
     """The real (2n, 2n) matrix Q with ``x^T Q x = z^H H z`` for ``x = [u; v]``, ``z = u + i v``."""
     R, I = H.real, H.imag
+    for part in (R, I):  # interior edges are real: keep their zero u-v coupling out of the pattern
+        part.eliminate_zeros()
     return sp.bmat([[R, -I], [I, R]], format="csr")
 
 

@@ -28,16 +28,15 @@ def max_injective_step(UV, D, F):
     Each face's signed area is a quadratic in t; the answer is the smallest
     positive root over all faces.
     """
-    a, b, c = UV[F[:, 0]], UV[F[:, 1]], UV[F[:, 2]]
-    da, db, dc = D[F[:, 0]], D[F[:, 1]], D[F[:, 2]]
-    e1, e2, f1, f2 = b - a, c - a, db - da, dc - da
-
-    def cross(p, q):
-        return p[:, 0] * q[:, 1] - p[:, 1] * q[:, 0]
-
-    c0 = cross(e1, e2)
-    c1 = cross(e1, f2) + cross(f1, e2)
-    c2 = cross(f1, f2)
+    f0, f1, f2 = F[:, 0], F[:, 1], F[:, 2]
+    # edge vectors from corner 0, one coordinate array each (faster than (m, 2) rows)
+    u, v = np.ascontiguousarray(UV[:, 0]), np.ascontiguousarray(UV[:, 1])
+    du, dv = np.ascontiguousarray(D[:, 0]), np.ascontiguousarray(D[:, 1])
+    e1u, e1v, e2u, e2v = u[f1] - u[f0], v[f1] - v[f0], u[f2] - u[f0], v[f2] - v[f0]
+    g1u, g1v, g2u, g2v = du[f1] - du[f0], dv[f1] - dv[f0], du[f2] - du[f0], dv[f2] - dv[f0]
+    c0 = e1u * e2v - e1v * e2u
+    c1 = (e1u * g2v - e1v * g2u) + (g1u * e2v - g1v * e2u)
+    c2 = g1u * g2v - g1v * g2u
     t = np.full(len(F), np.inf)
     disc = c1 * c1 - 4 * c2 * c0
     scale = np.abs(c1) + np.abs(c2) + np.abs(c0)
@@ -104,8 +103,9 @@ class _Proxy:
         p00 = u00 * u00 * w0 + u01 * u01 * w1
         p01 = u00 * u10 * w0 + u01 * u11 * w1
         p11 = u10 * u10 * w0 + u11 * u11 * w1
-        R = np.matmul(U, Vt)
-        r00, r01, r10, r11 = R[:, 0, 0], R[:, 0, 1], R[:, 1, 0], R[:, 1, 1]
+        v00, v01, v10, v11 = Vt[:, 0, 0], Vt[:, 0, 1], Vt[:, 1, 0], Vt[:, 1, 1]
+        r00, r01 = u00 * v00 + u01 * v10, u00 * v01 + u01 * v11  # R = U Vt
+        r10, r11 = u10 * v00 + u11 * v10, u10 * v01 + u11 * v11
         t00, t01 = p00 * r00 + p01 * r10, p00 * r01 + p01 * r11
         t10, t11 = p01 * r00 + p11 * r10, p01 * r01 + p11 * r11
         # a tiny diagonal (proximal) term pins the translation null space
