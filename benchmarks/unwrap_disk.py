@@ -66,13 +66,13 @@ from uvtool.metrics import distortion_metrics
 from uvtool.operators import cotangent_stiffness
 from uvtool.operators.geometry import signed_doublearea_2d
 from uvtool.param import METHODS
-from uvtool.operators.cotangent import cotangent_edge_weights, edge_triplets
-from uvtool.param.boundary import boundary_to_circle
+from uvtool.operators.cotangent import cotangent_triplets
+from uvtool.param.boundary import map_boundary
 from uvtool.param.conformal import conformal_energy_matrix, conformal_triplets, default_pins
 from uvtool.param.slim import slim, symmetric_dirichlet
 from uvtool.param.tutte import tutte
 from uvtool.solvers import FixedSolver, SPDSolver
-from uvtool.topology import boundary_half_edges, boundary_loops, loops_from_edges
+from uvtool.topology import boundary_loops
 
 MESH_EXTS = {".obj", ".off", ".ply", ".stl", ".glb", ".gltf"}
 REPEAT_UNDER = 1.0  # best of 3 below this many seconds, single run above
@@ -177,24 +177,19 @@ def igl_slim(V, F, UV0, iterations):
 # ---------------------------------------------------------------- own systems
 
 def harmonic_breakdown(V, F):
-    """Times of the pieces `harmonic` runs, and its own system (all best-of-3 when short).
+    """Times of the pieces `harmonic` runs, and its own system (all best-of-7/3 when short).
 
-    Pieces: edges = `cotangent_edge_weights` (the one sort of the edge keys, and the
-    weights); boundary = boundary half-edges, loops and the circle; factor = the free
-    block assembled from the edge triplets and factored (`FixedSolver.from_triplets`);
-    solve. The own system: the interior block sliced from `cotangent_stiffness`, then
-    ``SPDSolver`` + one solve with the same right-hand side.
+    Pieces: boundary = loop and circle (`map_boundary`); edges = `cotangent_triplets`
+    (half form); factor = the free block assembled from the triplets and factored
+    (`FixedSolver.from_triplets`); solve. The own system: the interior block sliced
+    from `cotangent_stiffness`, then ``SPDSolver`` + one solve with the same
+    right-hand side.
     """
     out = {}
     n = len(V)
-    out["edges"], (E, w, inv) = t1(lambda: cotangent_edge_weights(V, F))
-
-    def boundary():
-        loop = loops_from_edges(boundary_half_edges(F, inv, len(E)))[0]
-        return loop, boundary_to_circle(V, loop)
-
-    out["boundary"], (loop, pos) = t1(boundary)
-    out["factor"], fixed = t1(lambda: FixedSolver.from_triplets(n, *edge_triplets(E, w, n), loop, half=True))
+    out["boundary"], (loop, pos) = t1(lambda: map_boundary(V, F, "circle"))
+    out["edges"], trip = t1(lambda: cotangent_triplets(V, F, half=True))
+    out["factor"], fixed = t1(lambda: FixedSolver.from_triplets(n, *trip, loop, half=True))
     out["solve"], _ = t1(lambda: fixed.solve(pos))
     Suu, Suk, _ = free_block(cotangent_stiffness(V, F), loop)
     rhs = -(Suk @ pos)
@@ -391,9 +386,9 @@ def main(argv=None):
     print(table(["mesh", "F", "method", "ours s", "libigl s", "ours / libigl", "own system s", "ours / own",
                  "system n, backend", "agreement with libigl"], linear_rows))
     print("\n## Where harmonic's and LSCM's time goes (seconds)\n")
-    print("The pieces each method runs, timed apart: edges = `cotangent_edge_weights` (harmonic: one sort of the "
-          "edge keys and the weights) / `conformal_triplets` (LSCM); boundary = boundary half-edges, loop and circle "
-          "(harmonic) or loop and pins (LSCM); factor = the free block assembled from triplets and factored "
+    print("The pieces each method runs, timed apart: edges = `cotangent_triplets` (harmonic) / "
+          "`conformal_triplets` (LSCM), both in half form; boundary = loop and circle (harmonic) or loop and pins "
+          "(LSCM); factor = the free block assembled from triplets and factored "
           "(`FixedSolver.from_triplets`); rest = total - the listed pieces (negative when the pieces, timed apart "
           "with warm caches, add up to more than the whole).\n")
     print(table(["mesh", "method", "total", "edges", "boundary", "factor", "solve", "rest"], breakdown_rows))

@@ -46,33 +46,6 @@ def cotangent_triplets(V, F, half=False):
     return triplets_from_weights(F, 0.5 * cotangent_weights(V, F), half)
 
 
-def cotangent_edge_weights(V, F):
-    """Cotangent weight of each unique edge: ``S_ij = -w_e`` for edge e = (i, j).
-
-    Returns
-    -------
-    E : (e, 2) int64
-        `topology.unique_edges` (sorted, ``E[:, 0] < E[:, 1]``).
-    w : (e,) float64
-        ``(cot a + cot b) / 2`` summed over the edge's faces.
-    he_to_edge : (3m,) int64
-        Edge of each half-edge of `topology.edges.directed_edges`.
-    """
-    from ..topology import unique_edges
-
-    E, inv = unique_edges(F)
-    # column k of the weights belongs to half-edge block k (corner k faces edge k)
-    w = np.bincount(inv, weights=(0.5 * cotangent_weights(V, F)).T.ravel(), minlength=len(E))
-    return E, w, inv
-
-
-def edge_triplets(E, w, n):
-    """Half triplets of the Laplacian with edge weights w: ``(-w_e)`` at each edge, row sums on the diagonal."""
-    d = np.arange(n)
-    diag = np.bincount(E[:, 0], weights=w, minlength=n) + np.bincount(E[:, 1], weights=w, minlength=n)
-    return np.concatenate([E[:, 0], d]), np.concatenate([E[:, 1], d]), np.concatenate([-w, diag])
-
-
 def triplets_from_weights(F, C, half=False):
     """Laplacian triplets from per-corner weights C (m, 3), weighing each corner's opposite edge.
 

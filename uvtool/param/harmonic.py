@@ -1,11 +1,8 @@
 """Discrete harmonic map: cotangent weights with a fixed boundary."""
 
-import numpy as np
-
-from ..operators.cotangent import cotangent_edge_weights, edge_triplets
+from ..operators.cotangent import cotangent_triplets
 from ..solvers import FixedSolver
-from ..topology import boundary_half_edges, loops_from_edges
-from .boundary import SHAPES
+from .common import resolve_boundary
 
 
 def harmonic(V, F, boundary="circle", boundary_uv=None, loop=None):
@@ -27,16 +24,6 @@ def harmonic(V, F, boundary="circle", boundary_uv=None, loop=None):
     -------
     UV : (n, 2) float64
     """
-    # one sort of the edge keys serves the cotangent weights per edge and the boundary
-    E, w, he_to_edge = cotangent_edge_weights(V, F)
-    if loop is None:
-        loops = loops_from_edges(boundary_half_edges(F, he_to_edge, len(E)))
-        if not loops:
-            raise ValueError("mesh has no boundary")
-        loop = loops[0]
-    loop = np.asarray(loop, dtype=np.int64)
-    if boundary_uv is None:
-        boundary_uv = SHAPES[boundary](V, loop)
+    loop, boundary_uv = resolve_boundary(V, F, boundary, boundary_uv, loop)
     # assemble the interior block of S directly (no full matrix to slice)
-    solver = FixedSolver.from_triplets(len(V), *edge_triplets(E, w, len(V)), loop, half=True)
-    return solver.solve(np.asarray(boundary_uv, dtype=np.float64))
+    return FixedSolver.from_triplets(len(V), *cotangent_triplets(V, F, half=True), loop, half=True).solve(boundary_uv)

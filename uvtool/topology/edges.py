@@ -29,18 +29,6 @@ def unique_edges(F):
     return E, inv
 
 
-def boundary_half_edges(F, he_to_edge, n_edges):
-    """`boundary_edges` from `unique_edges`' half-edge map, without another sort, (b, 2) int64.
-
-    For callers that need the unique edges anyway: a half-edge whose edge has no
-    other half-edge is on the boundary.
-    """
-    once = np.bincount(he_to_edge, minlength=n_edges)[he_to_edge] == 1
-    H = directed_edges(F)[once]
-    n = int(F.max()) + 1 if len(F) else 1
-    return H[np.argsort(H[:, 0] * n + H[:, 1], kind="stable")]
-
-
 def edge_face_counts(F):
     """Number of faces incident to each unique edge, and the edges: (counts (e,), E (e, 2))."""
     E, inv = unique_edges(F)
