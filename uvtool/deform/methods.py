@@ -205,9 +205,10 @@ class Arap:
         area = 0.5 * float(doublearea(self.V, self.F).sum())
         self.b = self.smoothness * area * np.maximum(w, 0.0)  # rotation coupling b_ij
         self.B = sp.csr_matrix((self.b, (i, j)), shape=(n, n))
-        # one factor, a 3-column solve per iteration: CHOLMOD's multi-column solve is 2-4x
-        # faster than the LDL backend's column-by-column one (docs/benchmarks.md, solvers)
-        self.factor = _factor(self.L, self.ids, weight, backend="cholmod")
+        # one factor, a 3-column solve per iteration: cholespy's CHOLMOD solves the three
+        # columns in one pass over the factor (cvxopt's goes column by column: 5 vs 17-19 ms
+        # at 41k unknowns), which outweighs its slower factorization over the iterations
+        self.factor = _factor(self.L, self.ids, weight, backend="cholespy")
         self.start = None
         if handles is not None and handles.groups:
             self.start = GradientEditing(V, F, ids, weight=weight, handles=handles, factor=self.factor)

@@ -110,7 +110,9 @@ class PoissonMorph:
         starts = np.r_[True, comp[order][1:] != comp[order][:-1]] if len(order) else np.zeros(0, dtype=bool)
         self.pins = np.unique(np.r_[order[starts], np.flatnonzero(~used)]).astype(np.int64)
         try:
-            self.solver = FixedSolver(L, self.pins)
+            # factored once, solved every frame with 3 columns: cholespy's one-pass
+            # multi-column CHOLMOD solve (see `Arap` in uvtool/deform/methods.py)
+            self.solver = FixedSolver(L, self.pins, backend="cholespy")
         except Exception as exc:  # degenerate geometry
             raise ProcessingError(f"the Poisson system could not be factored: {exc}") from None
         # area-weighted centroid of each piece in each key

@@ -46,7 +46,10 @@ class SPDSolver:
       u + iv system) and the fastest at every size measured (benchmarks/solvers.py,
       docs/benchmarks.md: 1.2-3x faster than QDLDL on disk Laplacians of 2k-25k
       unknowns, 11x on a closed mesh of 164k);
-    * ``"cholespy"``: the same CHOLMOD through cholespy, which bundles the reference BLAS;
+    * ``"cholespy"``: the same CHOLMOD through cholespy, which bundles the reference BLAS:
+      2-5x slower to factor, but it solves several right-hand sides in one pass over the
+      factor where cvxopt solves column by column (3 columns at 41k unknowns: 5 vs 18 ms),
+      so it suits one factor with many multi-column solves (ARAP deformation, morph frames);
     * ``"ldl"``: QDLDL's AMD-ordered simplicial LDL^T (qdldl).
 
     All three keep the symbolic analysis for `refactor` (same pattern, new values),
