@@ -127,20 +127,18 @@ class SPDSolver:
         detects a non-positive pivot.
         """
         U = sp.csc_matrix(U)
-        _check_finite(U.data)
         if self.backend == "ldl":
+            _check_finite(U.data)
             self._solver.update(U, upper=True)
             if check:
                 self._check_ldl()
-        elif self.backend == "cholmod":
-            self._factor_cvxopt_csc(U, check)
         else:
-            self._factor(U)
+            self._factor(U, check)
 
-    def _factor(self, U):
+    def _factor(self, U, check=True):
         _check_finite(U.data)
         if self.backend == "cholmod":
-            self._factor_cvxopt_csc(U)
+            self._factor_cvxopt_csc(U, check)
         elif self.backend == "ldl":
             self._factor_ldl(U)
         else:
@@ -157,7 +155,6 @@ class SPDSolver:
         same = (self._symbolic is not None and self._pattern is not None
                 and np.array_equal(self._pattern[0], U.indptr) and np.array_equal(self._pattern[1], U.indices))
         if not same:
-            self._symbolic = None
             self._factor_cvxopt(U.indices, np.repeat(np.arange(self.n), np.diff(U.indptr)), U.data)
             # cvxopt keeps explicit zeros, so its column-major values line up with U.data
             self._pattern = (U.indptr.copy(), U.indices.copy()) if len(self._M.V) == U.nnz else None

@@ -45,18 +45,17 @@ def loops_from_edges(B):
     if np.any(src[1:] == src[:-1]):
         _, counts = np.unique(src, return_counts=True)
         raise ValueError(f"{int(np.sum(counts > 1))} boundary vertices are pinch points")
-    n = int(max(src.max(), B[:, 1].max())) + 1
-    nxt = np.full(n, -1, dtype=np.int64)
-    nxt[src] = B[:, 1]
     loops = _ordered_by_search(src, B[:, 1]) if len(src) >= LONG_BOUNDARY else None
     if loops is None:
-        loops = _walk(nxt, src)
+        loops = _walk(src, B[:, 1])
     loops.sort(key=lambda L: (-len(L), int(L[0])))
     return loops
 
 
-def _walk(nxt, src):
-    """Loops by following the pointers in Python, each from its smallest vertex."""
+def _walk(src, dst):
+    """Loops by following the pointers src -> dst in Python, each from its smallest vertex."""
+    nxt = np.full(int(max(src.max(), dst.max())) + 1, -1, dtype=np.int64)
+    nxt[src] = dst
     nxt_list = nxt.tolist()  # plain ints: the pointer walk below is a tight Python loop
     visited = np.zeros(len(nxt), dtype=bool)
     loops = []
