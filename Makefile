@@ -2,19 +2,25 @@
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
-STAMP  := $(VENV)/.installed
+# the runtime (what `pip install uvtool` gives) for the demo; the test extras on top for the tests
+RUNTIME := $(VENV)/.runtime
+TESTING := $(VENV)/.testing
 
 .PHONY: demo test bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 
-$(STAMP): $(BIN)/python pyproject.toml
+$(RUNTIME): $(BIN)/python pyproject.toml
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
-	touch $(STAMP)
+	$(BIN)/python -m pip install --quiet -e .
+	touch $(RUNTIME)
 
-demo: $(STAMP)
+$(TESTING): $(RUNTIME)
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $(TESTING)
+
+demo: $(RUNTIME)
 	mkdir -p out
 	$(BIN)/python sample_meshes/generate.py --check
 	$(BIN)/uvtool unwrap sample_meshes/bumpy-disk.obj -o out/bumpy-disk-slim.obj --method slim --report out/bumpy-disk-slim.json
@@ -32,10 +38,10 @@ demo: $(STAMP)
 	$(BIN)/uvtool checker-render out/bar-twist.obj -o out/bar-twist.png --size 600x400 --view 20,20
 	@echo "demo outputs written to out/"
 
-test: $(STAMP)
+test: $(TESTING)
 	$(BIN)/python -m pytest -q
 
-bench: $(STAMP)
+bench: $(TESTING)
 	$(BIN)/python benchmarks/solvers.py
 	$(BIN)/python benchmarks/unwrap_disk.py
 	$(BIN)/python benchmarks/atlas.py

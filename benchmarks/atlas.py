@@ -1,6 +1,6 @@
 """Atlas unwrapping: uvtool against xatlas, same meshes, same run, same metrics.
 
-Runs `uvtool.compare.compare_file` (uvtool's default `unwrap`, then
+Runs `uvtool.jobs.compare.compare_file` (uvtool's default `unwrap`, then
 ``unwrap --method xatlas`` with xatlas 0.0.11's default chart and pack options
 in a subprocess) at resolution 2048 and padding 4 on:
 
@@ -12,7 +12,7 @@ in a subprocess) at resolution 2048 and padding 4 on:
   torus of 1,000,000 faces, and an icosphere of 81,920 faces (xatlas
   crashes on it);
 
-and prints the compare table, then a summary of the targets of issue 3:
+and prints the compare table, then a summary of the atlas targets:
 speed ratio on meshes over 100k faces, utilization against xatlas, median
 utilization and L2 stretch, chart counts on the scanned meshes.
 
@@ -35,7 +35,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(__file__))
 from common import SHARED_MESHES, machine_header  # noqa: E402
 
-from uvtool.compare import compare_file, format_markdown  # noqa: E402
+from uvtool.jobs.compare import compare_file, format_markdown  # noqa: E402
 
 SCANNED = ("bff-face.obj", "mountain.obj", "armadillo.obj", "camelhead.off")
 

@@ -148,7 +148,8 @@ def load_disk(path):
     `read_mesh` + `clean_mesh`, faces oriented consistently, exactly one boundary
     loop (`boundary_loops`), then `check_disk` (one component, genus 0).
     """
-    from uvtool.io import clean_mesh, read_mesh
+    from uvtool.io import read_mesh
+    from uvtool.topology.repair import clean_mesh
     from uvtool.topology import boundary_loops, check_disk, orient_faces
 
     data = read_mesh(path)

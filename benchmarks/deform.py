@@ -32,7 +32,7 @@ the minimizer did not report convergence).
 ``--renders``: for each case a strip ``docs/deform/<case>.png`` (``--render-dir``): the rest
 shape, then each method's result, tiles ``--tile`` pixels wide with a caption (the method and
 its edge p99 / dihedral p99), the checkerboard through the UVs of the rest mesh unwrapped by
-`uvtool.unwrap.unwrap_file` (which keeps the vertex order, so they fit every result; closed
+`uvtool.jobs.unwrap.unwrap_file` (which keeps the vertex order, so they fit every result; closed
 meshes get an atlas, whose chart seams show as breaks in the checker). Each row of a strip
 has one camera for all tiles (the union of their bounding boxes is framed, so sizes compare).
 The bars have a second row, a cut-away: only the faces past the middle, seen along the axis
@@ -96,7 +96,7 @@ def log(*a):
 
 def load_case(case, workdir):
     """dict with V, F, the handles, the mesh and handle paths of a case (None if missing)."""
-    from uvtool.deform.handles import read_handles
+    from uvtool.jobs.deform import read_handles
     from uvtool.io import read_mesh, write_obj
 
     _, fname, _ = CASES[case]
@@ -238,7 +238,7 @@ def results_table(records):
 def rest_uvs(data, workdir, case):
     """(UV, FUV) of the rest mesh unwrapped by `unwrap_file` (vertex order kept: checked)."""
     from uvtool.io import read_mesh
-    from uvtool.unwrap import unwrap_file
+    from uvtool.jobs.unwrap import unwrap_file
 
     out = os.path.join(workdir, f"{case}-uv.obj")
     if not os.path.isfile(out):  # a --workdir keeps it for the next run
@@ -354,7 +354,8 @@ def speed_case():
     ends share it, else it is free)."""
     import trimesh
 
-    from uvtool.deform.handles import Handles, read_handles
+    from uvtool.deform.handles import Handles
+    from uvtool.jobs.deform import read_handles
     from uvtool.io import read_mesh
 
     path = DEFORM / CASES["cactus"][1]

@@ -27,7 +27,7 @@ Then a summary: per animal and method, the min-max over poses of vol/ref at t = 
 t = 1.5.
 
 ``--renders`` (instead of the benchmark): strips of checkerboard renders (through the
-reference's UVs from `uvtool.unwrap.unwrap_file`, which keeps the vertex order, so they fit
+reference's UVs from `uvtool.jobs.unwrap.unwrap_file`, which keeps the vertex order, so they fit
 every pose and frame) for ``--render-animals`` (default cat, lion): the pose whose linear
 t = 0.5 frame has the lowest vol/ref (or ``--render-pose``), written to ``--render-dir``
 (default ``docs/morph``) as ``<animal>-<pose>-t05.png`` (reference, linear, poisson, shells at
@@ -97,7 +97,7 @@ def method_options(name):
 
 def run_pose(ref, pose, methods):
     """Frames of every method at TIMES for the keys (ref, pose): a list of result dicts."""
-    from uvtool.morph.common import signed_volume, surface_area
+    from uvtool.geometry.measures import signed_volume, surface_area
     from uvtool.morph.registry import MORPH_METHODS
 
     VA, VB, F = ref["V"], pose["V"], ref["F"]
@@ -128,7 +128,7 @@ def run_pose(ref, pose, methods):
 
 def load_key(path):
     from uvtool.io import read_mesh
-    from uvtool.morph.common import signed_volume, surface_area
+    from uvtool.geometry.measures import signed_volume, surface_area
 
     m = read_mesh(path)
     V, F = np.asarray(m.V, dtype=np.float64), np.asarray(m.F, dtype=np.int64)
@@ -266,7 +266,7 @@ def benchmark(args):
 def reference_uvs(ref_path, workdir):
     """(UV, FUV) of the reference unwrapped by `unwrap_file` (vertex order kept: checked)."""
     from uvtool.io import read_mesh
-    from uvtool.unwrap import unwrap_file
+    from uvtool.jobs.unwrap import unwrap_file
 
     out = os.path.join(workdir, os.path.basename(ref_path).replace(".obj", "-uv.obj"))
     if not os.path.isfile(out):  # a --workdir keeps it for the next run
@@ -321,7 +321,7 @@ def render_pose_choice(spec, animal):
 
 def renders(args):
     from uvtool.io.image import write_image
-    from uvtool.morph.common import signed_volume
+    from uvtool.geometry.measures import signed_volume
     from uvtool.morph.registry import MORPH_METHODS
 
     outdir = ROOT / args.render_dir if not os.path.isabs(args.render_dir) else args.render_dir

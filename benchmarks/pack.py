@@ -22,7 +22,7 @@ import numpy as np
 
 from common import SHARED_MESHES
 from uvtool.atlas.pack import pack_charts
-from uvtool.atlas.raster import atlas_pixel_report
+from uvtool.raster.coverage import atlas_pixel_report
 
 
 def star(rng, scale, nb, rings, rough=0.3, convex=False):
@@ -91,7 +91,7 @@ def xatlas_charts(path):
 
 def evaluate(charts, R, pad, strategy=None):
     t0, c0 = time.perf_counter(), time.process_time()
-    placed, info = pack_charts(charts, R, pad, _strategy=strategy)
+    placed, info = pack_charts(charts, R, pad, strategy=strategy)
     dt = time.perf_counter() - t0
     info["cpu_s"] = time.process_time() - c0  # steadier than wall time on a shared machine
     off = np.cumsum([0] + [len(p) for p in placed])
@@ -117,7 +117,8 @@ def real_chart_sets(cache, large=False):
     """(group/name, charts, cleaned V, F) of every shared mesh with faces, charts cached; with
     `large` also the large meshes of benchmarks/atlas.py."""
     from uvtool.atlas.pipeline import segment
-    from uvtool.io import clean_mesh, normalize_positions, read_mesh
+    from uvtool.io import read_mesh
+    from uvtool.topology.repair import clean_mesh, normalize_positions
 
     cache.mkdir(parents=True, exist_ok=True)
     groups = [(grp, sorted((SHARED_MESHES / grp).iterdir())) for grp in ("closed", "disk", "dirty")]

@@ -1,12 +1,12 @@
 """3D rendering: time and peak memory of `uvtool.render.scene.render_mesh`, against Embree.
 
-Target (render issue): a 1024x1024 render of a mesh of at least 250k faces in at most 2 s
+Target: a 1024x1024 render of a mesh of at least 250k faces in at most 2 s
 and at most 1 GB.
 
 Meshes (prepared in a worker process, written as .npy files to a temporary folder):
 
 1. ``spot-subdiv2``: ``../shared/meshes/closed/spot.obj`` (or ``$UVTOOL_SHARED_MESHES``)
-   unwrapped by `uvtool.unwrap.unwrap_file`, read back with ``read_mesh(with_uv=True)``,
+   unwrapped by `uvtool.jobs.unwrap.unwrap_file`, read back with ``read_mesh(with_uv=True)``,
    then positions and UVs subdivided twice with `trimesh.remesh.subdivide` (positions on
    ``(V, F)``, UVs on ``(np.c_[UV, 0], FUV)``: same face order, so the children correspond
    face by face): 368,992 faces;
@@ -29,7 +29,7 @@ parent's high-water mark (Linux copies it at exec), so this driver never holds a
 the worker also resets the kernel's VmHWM through ``/proc/self/clear_refs`` and reports
 VmHWM growth as a cross-check (JSON). ``tracemalloc`` peak: one extra render under
 ``tracemalloc`` (numpy reports its buffers to it). ``raster s``: visibility alone, i.e.
-``frame`` + ``Camera.project`` + `uvtool.render.raster.rasterize` for every view at the
+``frame`` + ``Camera.project`` + `uvtool.raster.zbuffer.rasterize` for every view at the
 supersampled size, without the back-face culling `render_view` applies to closed,
 consistently oriented meshes (so an upper bound; best of the repeats).
 
@@ -181,7 +181,7 @@ def torus_uv(n_major, n_minor):
 def prepare(folder, large, quick):
     """Worker: write the test meshes into `folder`; returns their descriptions."""
     from uvtool.io import read_mesh
-    from uvtool.unwrap import unwrap_file
+    from uvtool.jobs.unwrap import unwrap_file
 
     out = []
     spot = SHARED_MESHES / "closed" / "spot.obj"
@@ -251,7 +251,7 @@ def embree_scene(V, F):
 
 def work_render(d, aa, views, repeats, trace):
     from uvtool.render.camera import frame
-    from uvtool.render.raster import rasterize
+    from uvtool.raster.zbuffer import rasterize
     from uvtool.render.scene import render_mesh
 
     V, F, UV, FUV = _load(d)
@@ -336,7 +336,7 @@ def work_agree(d):
     except Exception as exc:  # noqa: BLE001
         return {"skipped": f"{type(exc).__name__}: {exc}"}
     from uvtool.render.camera import GRID_VIEWS, frame, parse_view
-    from uvtool.render.raster import edge_setup, interpolate, rasterize
+    from uvtool.raster.zbuffer import edge_setup, interpolate, rasterize
 
     V, F = _load(d, uv=False)
     scene, _mesh = embree_scene(V, F)
@@ -405,7 +405,7 @@ def run_worker(kind, args, d, aa=None, views=None):
 
 # ---------------------------------------------------------------- driver
 
-RENDER_SOURCES = ("uvtool/render/scene.py", "uvtool/render/raster.py", "uvtool/render/camera.py",
+RENDER_SOURCES = ("uvtool/render/scene.py", "uvtool/raster/zbuffer.py", "uvtool/render/camera.py",
                   "uvtool/render/draw.py", "uvtool/geometry/boxes.py")
 
 

@@ -11,7 +11,7 @@ shared folder is absent.
 
 Per mesh:
 
-1. every method of `uvtool.param.METHODS` (defaults, ``METHODS[name].func(V, F)``):
+1. every method of `uvtool.param.METHODS` (defaults, ``METHODS[name](V, F)``):
    time and `uvtool.metrics.distortion_metrics` of the raw map;
 2. harmonic and LSCM against libigl (``igl.harmonic`` with ``boundary_loop`` and
    ``map_vertices_to_circle`` inside the timing; ``igl.lscm`` with our two pins),
@@ -61,10 +61,11 @@ import numpy as np
 from common import (SHARED_MESHES, fmt, free_block, interleaved, load_average, load_disk, machine_header, ratio, seconds,
                     subdivided_mountain, table, timed)
 
+from uvtool.io import MESH_READERS
 from uvtool.geometry import jacobians, local_gradients, singular_values_2x2
-from uvtool.metrics import distortion_metrics
+from uvtool.metrics.distortion import distortion_metrics
 from uvtool.operators import cotangent_stiffness
-from uvtool.operators.geometry import signed_doublearea_2d
+from uvtool.geometry.measures import signed_doublearea_2d
 from uvtool.param import METHODS
 from uvtool.operators.cotangent import cotangent_triplets
 from uvtool.param.boundary import map_boundary
@@ -74,7 +75,7 @@ from uvtool.param.tutte import tutte
 from uvtool.solvers import FixedSolver, SPDSolver
 from uvtool.topology import boundary_loops
 
-MESH_EXTS = {".obj", ".off", ".ply", ".stl", ".glb", ".gltf"}
+MESH_EXTS = set(MESH_READERS)
 REPEAT_UNDER = 1.0  # best of 3 below this many seconds, single run above
 SHORT = 0.3  # best of 7 below this many seconds: the small meshes' runs vary by +-40% otherwise
 SLIM_ITERS = (15, 40)  # trajectory runs for "time to reach"
@@ -298,7 +299,7 @@ def main(argv=None):
             info = {} if "info" in m.options else None
             kw = {"info": info} if info is not None else {}
             try:
-                t, UV = t1(lambda: m.func(V, F, **kw))
+                t, UV = t1(lambda: m(V, F, **kw))
             except Exception as exc:  # noqa: BLE001
                 method_rows.append([mesh, nv, nf, name, "failed: " + str(exc).splitlines()[0]] + [""] * 7)
                 continue
@@ -313,7 +314,7 @@ def main(argv=None):
         diam = float(np.linalg.norm(V.max(axis=0) - V.min(axis=0)))
         try:
             hb = harmonic_breakdown(V, F)
-            harmonic = METHODS["harmonic"].func
+            harmonic = METHODS["harmonic"].load()
             (t_our, t_igl, hb["own"]), (UV_our, UV_igl, _) = interleaved(
                 [lambda: harmonic(V, F), lambda: igl_harmonic(V, F), hb["own_fn"]], rounds)
             m_igl = distortion_metrics(V, F, UV_igl)
@@ -328,7 +329,7 @@ def main(argv=None):
             traceback.print_exc()
         try:
             lb = lscm_breakdown(V, F)
-            lscm = METHODS["lscm"].func
+            lscm = METHODS["lscm"].load()
             (t_our, t_igl, lb["own"]), (UV_our, UV_igl, _) = interleaved(
                 [lambda: lscm(V, F), lambda: igl_lscm(V, F, lb["pins"], lb["pin_uv"]), lb["own_fn"]], rounds)
             dev = float(np.abs(UV_igl - UV_our).max()) / diam

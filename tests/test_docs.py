@@ -1,6 +1,7 @@
 """Documentation that is checked against the code: the CLI reference."""
 
 from conftest import ROOT
+
 from uvtool.cli.reference import reference
 
 

@@ -2,9 +2,8 @@
 
 Keys built from face lists (edge keys, sparse-pattern keys) come in long ordered
 runs, because neighbouring faces share vertices. NumPy's stable sort (timsort)
-finds those runs, and on such keys it is 2-5x faster here than the default
-introsort that `np.unique` uses (measured on the shared disk meshes: 97k edge keys
-of hilbert.obj 4.2 -> 0.8 ms, 290k pattern keys of SLIM's proxy 19.9 -> 9.3 ms).
+finds those runs, and on such keys it is several times faster than the default
+introsort that `np.unique` uses (docs/benchmarks.md).
 """
 
 import numpy as np

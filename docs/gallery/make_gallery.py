@@ -2,7 +2,7 @@
 
 Every mesh in ``<meshes>/closed`` and ``<meshes>/disk`` (default ``<repo>/../shared/meshes``,
 or ``$UVTOOL_SHARED_MESHES``, or ``--meshes DIR``) is unwrapped with uvtool's defaults
-(`uvtool.unwrap.unwrap_file`: a single disk is flattened as one chart, anything else goes
+(`uvtool.jobs.unwrap.unwrap_file`: a single disk is flattened as one chart, anything else goes
 through the atlas pipeline), written to a temporary folder, read back and drawn:
 
 * left: `uvtool.render.scene.render_mesh`, one perspective view, the checkerboard seen
@@ -41,7 +41,7 @@ from uvtool.io import read_mesh  # noqa: E402
 from uvtool.io.image import write_image  # noqa: E402
 from uvtool.render.layout import layout_image  # noqa: E402
 from uvtool.render.scene import render_mesh  # noqa: E402
-from uvtool.unwrap import unwrap_file  # noqa: E402
+from uvtool.jobs.unwrap import unwrap_file  # noqa: E402
 
 GROUPS = ("closed", "disk")
 EXTENSIONS = (".obj", ".off", ".ply", ".stl", ".glb", ".gltf")
@@ -171,7 +171,7 @@ def write_readme(rows, size, version):
 
     intro = (
         "Every mesh of the shared test set (`../shared/meshes/closed` and `../shared/meshes/disk`), "
-        f"unwrapped with uvtool {version}'s defaults (`uvtool.unwrap.unwrap_file`): a single disk is "
+        f"unwrapped with uvtool {version}'s defaults (`uvtool.jobs.unwrap.unwrap_file`): a single disk is "
         f"flattened as one chart ({methods('disk')}); closed meshes, and open ones that are not one disk, "
         f"go through the atlas pipeline ({methods('atlas')} charts, packed into the unit square at "
         "2048 px with 4 px padding). Each image shows, left, a perspective render with the checkerboard "

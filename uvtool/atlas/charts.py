@@ -13,7 +13,7 @@ from scipy.sparse.csgraph import connected_components
 
 from ..errors import ProcessingError
 from ..metrics.distortion import boundary_self_intersections, face_singular_values
-from ..operators.geometry import doublearea, signed_doublearea_2d
+from ..geometry.measures import doublearea, signed_doublearea_2d
 from ..topology.edges import directed_edges, unique_edges
 from ..topology.orientation import orient_faces
 

@@ -17,7 +17,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components, dijkstra
 from scipy.spatial import cKDTree
 
-from ..operators.geometry import face_normals
+from ..geometry.measures import face_normals
 from .charts import local_mesh
 
 #: Pieces with more faces than this are segmented on a simplified copy first.
@@ -38,13 +38,13 @@ def simplify(V, F, target):
     Vc, Fc = fast_simplification.simplify(np.ascontiguousarray(V, dtype=np.float64),
                                           np.ascontiguousarray(F, dtype=np.int64), reduction, agg=7)
     Vc, Fc = np.asarray(Vc, dtype=np.float64), np.asarray(Fc, dtype=np.int64)
-    Fc = _collapse_short_edges(Vc, Fc)
+    Fc = collapse_short_edges(Vc, Fc)
     if len(Fc) < 4:
         return None
     return Vc, Fc
 
 
-def _collapse_short_edges(V, F, rel=1e-6):
+def collapse_short_edges(V, F, rel=1e-6):
     """Merge the ends of (near) zero-length edges and drop the faces that vanish.
 
     Edge collapse leaves a few slivers whose two vertices (almost) coincide;
@@ -72,7 +72,7 @@ def transfer_labels(V, F, Vc, Fc, labels_c, W):
 
     Each face takes the label of the coarse face its centroid lies over, among
     the 4 with the nearest centroids whose normals agree with its own
-    (`_FaceLocator`): so the fine boundaries follow the coarse charts' edges,
+    (`FaceLocator`): so the fine boundaries follow the coarse charts' edges,
     not the zigzags of a nearest-centroid (Voronoi) assignment.
     Then each label keeps only its largest connected region (through the dual
     graph W); the faces of smaller fragments go to the nearest kept region, so
@@ -92,7 +92,7 @@ def transfer_labels(V, F, Vc, Fc, labels_c, W):
     labels : (m,) int64
     """
     N = face_normals(V, F)
-    loc = _FaceLocator(Vc, Fc, 4)
+    loc = FaceLocator(Vc, Fc, 4)
     pick, _ = loc.locate(V[F].mean(axis=1), accept=lambda f, t: np.sum(N[f] * loc.N[t], axis=1) > 0.3)
     labels = labels_c[pick]
     # keep the largest connected region of each label
@@ -183,7 +183,7 @@ def smooth_labels(labels, W, iterations=100):
     return labels
 
 
-class _FaceLocator:
+class FaceLocator:
     """Finds, for points near a triangle mesh, a face each lies over and its barycentric coordinates.
 
     A point's candidates are the `k` faces with the nearest centroids, tried in
@@ -250,7 +250,7 @@ class _FaceLocator:
 def interpolate_map(Vc, Fc, UVc, P, k=6):
     """Carry a coarse chart's map to points near it: (p, 2) float64.
 
-    Each point takes the affine map of a coarse face near it (`_FaceLocator`:
+    Each point takes the affine map of a coarse face near it (`FaceLocator`:
     the one it lies over, else the one it is least outside of), with the
     barycentric coordinates unclamped, so points beyond the coarse chart's
     boundary extend its map linearly rather than pile up on the boundary.
@@ -261,7 +261,7 @@ def interpolate_map(Vc, Fc, UVc, P, k=6):
     P : (p, 3) float64
         Points (the fine chart's vertices).
     """
-    face, bary = _FaceLocator(Vc, Fc, k).locate(P)
+    face, bary = FaceLocator(Vc, Fc, k).locate(P)
     return np.einsum("pc,pcj->pj", bary, UVc[Fc[face]])
 
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..operators.geometry import signed_doublearea_2d
+from ..geometry.measures import signed_doublearea_2d
 from ..param import get_method
 from .charts import disk_faces, flatten_chart, local_mesh
 from . import coarse as _coarse
@@ -28,6 +28,10 @@ from .segment import dual_graph, bisect
 
 #: Default bound on each chart's Sander L2 stretch.
 MAX_STRETCH = 1.05
+#: Default per-chart flattener, and the options each flattener gets per chart (short
+#: iterations: a chart that is not good enough is split, not iterated longer).
+CHART_METHOD = "arap"
+CHART_OPTIONS = {"arap": {"iterations": 10, "tol": 1e-3}}
 #: Charts with fewer faces are not split for stretch (only where a guarantee fails):
 #: on rough or noisy surfaces the stretch is in every small patch, and more charts
 #: would not lower it.
@@ -223,7 +227,7 @@ def _flatten_task(args):
     Fd = disk_faces(Fl, V)
     if Fd is None:
         return None, "not_disk", np.inf, None
-    func = get_method(method).func
+    func = get_method(method).load()
 
     def flatten(Vc, Fc, init=None):
         return func(Vc, Fc, **opts) if init is None else func(Vc, Fc, init=init, **opts)
@@ -375,3 +379,54 @@ def build_atlas(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, r
         same |= np.all(np.roll(Fin, s, axis=1) == Fout, axis=1)
     reoriented = ~same
     return Atlas(UV=UV, FUV=FUV, F=Fout, chart=chart, reoriented=reoriented, segmentation=seg, pack_info=info)
+
+
+def single_chart_problem(UV, F):
+    """Why a one-chart flattening of a disk fails the atlas guarantees (a str), or None.
+
+    Parameters
+    ----------
+    UV : (n, 2) float64
+    F : (m, 3) int64
+        Counter-clockwise where not flipped.
+    """
+    from ..metrics.distortion import boundary_self_intersections
+    from .charts import bad_faces
+
+    bad = int(bad_faces(UV, F).sum())
+    if bad:
+        return f"{bad} flipped or degenerate triangles"
+    crossings = boundary_self_intersections(UV, F)
+    if crossings:
+        return f"the boundary crosses itself {crossings} times"
+    return None
+
+
+def pack_single_chart(V, F, UV, resolution=2048, padding=4, texels_per_unit=None):
+    """Place one chart in the atlas square as `build_atlas` places many: at one texel density,
+    turned to fill the square, with the padding.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+        Counter-clockwise in `UV`.
+    UV : (n, 2) float64
+        The chart's flattening, at any scale.
+    resolution, padding, texels_per_unit
+        See `uvtool.atlas.pack.pack_charts`.
+
+    Returns
+    -------
+    UV : (n, 2) float64
+        In [0, 1]^2.
+    info : dict
+        The packer's report (``texels_per_unit``, utilization, ...).
+    """
+    from ..geometry.measures import doublearea
+    from .pack import pack_charts
+
+    # at UV area equal to 3D area, so that texels per unit are per unit of V's length
+    UVs = UV * np.sqrt(doublearea(V, F).sum() / signed_doublearea_2d(UV, F).sum())
+    placed, info = pack_charts([(UVs, F)], resolution=resolution, padding=padding, texels_per_unit=texels_per_unit)
+    return placed[0], info

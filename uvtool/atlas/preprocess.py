@@ -11,7 +11,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from ..operators.geometry import doublearea
+from ..geometry.measures import doublearea
 from ..topology.edges import directed_edges
 
 
@@ -129,7 +129,7 @@ def manifold_pieces(V, F):
     key = np.lexsort((np.arange(nc), corner_vertex))
     seen_order = comp[key]
     first_seen = np.empty(comp.max() + 1, dtype=np.int64)
-    first_seen[np.argsort(_first_index(seen_order), kind="stable")] = np.arange(len(first_seen))
+    first_seen[np.argsort(first_index(seen_order), kind="stable")] = np.arange(len(first_seen))
     Fm = first_seen[comp].reshape(m, 3)
     vertex = np.empty(len(first_seen), dtype=np.int64)
     vertex[Fm.ravel()] = corner_vertex
@@ -141,7 +141,7 @@ def manifold_pieces(V, F):
     glued_edge = np.stack([edge_a, edge_b], axis=1)
     D = sp.coo_matrix((np.ones(len(f1)), (f1, f2)), shape=(m, m))
     _, labels = connected_components(D, directed=False)
-    firstf = _first_index(labels)
+    firstf = first_index(labels)
     relabel = np.empty(len(firstf), dtype=np.int64)
     relabel[labels[np.sort(firstf)]] = np.arange(len(firstf))
     labels = relabel[labels]
@@ -154,7 +154,7 @@ def manifold_pieces(V, F):
                   split_vertices=split_vertices)
 
 
-def _first_index(labels):
+def first_index(labels):
     """Position of the first occurrence of each of the labels 0..L-1 (all used): (L,) int64.
 
     What ``np.unique(labels, return_index=True)[1]`` gives, without a sort.
@@ -184,7 +184,7 @@ def orientation_parity(m, glued, same_dir, labels, area):
     big = float(m + 1)
     W = sp.coo_matrix((np.where(same_dir, 1.0 + big, 1.0), (glued[:, 0], glued[:, 1])), shape=(m, m)).tocsr()
     T = minimum_spanning_tree(W)
-    roots = _first_index(labels)
+    roots = first_index(labels)
     d = dijkstra(T, directed=False, indices=roots, min_only=True)
     flip = (np.floor(d / big).astype(np.int64) % 2) == 1
     # keep the winding of the larger area in each piece

@@ -10,7 +10,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
-from ..operators.geometry import face_normals
+from ..geometry.measures import face_normals
 
 #: How much longer a dual edge is across a 90-degree crease (per unit of 1 - cos).
 CREASE_WEIGHT = 8.0

@@ -3,7 +3,7 @@
 xatlas segfaults on some clean meshes (an 81,920-face icosphere,
 ``trimesh.creation.icosphere(subdivisions=6)``, with xatlas 0.0.11), which would
 take the whole interpreter down; running it in ``python -m
-uvtool.baselines._xatlas_worker`` turns a crash or a hang into a
+uvtool.baselines.xatlas_worker`` turns a crash or a hang into a
 :class:`~uvtool.errors.ProcessingError`.
 
 What the binding returns, checked on xatlas 0.0.11: one output face per input
@@ -23,13 +23,14 @@ import time
 import numpy as np
 
 from ..errors import InputError, ProcessingError
-from ._xatlas_worker import EXIT_REJECTED
+from .xatlas_worker import EXIT_REJECTED
 
 _PKG_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
-def _worker_command(inp, out, resolution, padding):
-    return [sys.executable, "-m", "uvtool.baselines._xatlas_worker", inp, out,
+def worker_command(inp, out, resolution, padding):
+    """The command line of the child process that runs xatlas on IN.npz into OUT.npz."""
+    return [sys.executable, "-m", "uvtool.baselines.xatlas_worker", inp, out,
             "--resolution", str(int(resolution)), "--padding", str(int(padding))]
 
 
@@ -45,8 +46,17 @@ def _check_input(V, F, path):
     return V, F.astype(np.int64)
 
 
+def xatlas_available():
+    """Whether the xatlas binding is installed (it is a dependency, but a wheel may be missing)."""
+    import importlib.util
+
+    return importlib.util.find_spec("xatlas") is not None
+
+
 def _run_worker(V, F, resolution, padding, timeout, path):
     """Run the worker and return its output arrays; the temporary folder is always removed."""
+    if not xatlas_available():
+        raise ProcessingError("the xatlas baseline is not installed (pip install xatlas)", path)
     with tempfile.TemporaryDirectory(prefix="uvtool-xatlas-") as tmp:
         inp, out = os.path.join(tmp, "in.npz"), os.path.join(tmp, "out.npz")
         np.savez(inp, V=V, F=F)
@@ -54,7 +64,7 @@ def _run_worker(V, F, resolution, padding, timeout, path):
         # the child must import this very package, installed or not
         env["PYTHONPATH"] = os.pathsep.join(p for p in (_PKG_ROOT, env.get("PYTHONPATH")) if p)
         try:
-            proc = subprocess.run(_worker_command(inp, out, resolution, padding), env=env,
+            proc = subprocess.run(worker_command(inp, out, resolution, padding), env=env,
                                   stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                   timeout=timeout)
         except subprocess.TimeoutExpired:  # run() has killed and reaped the child

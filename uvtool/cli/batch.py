@@ -6,13 +6,24 @@ import sys
 
 import click
 
+from .commands import COMMANDS, load_command
+from .options import verbosity
+
 log = logging.getLogger("uvtool")
 
-COMMANDS = ("unwrap", "stats", "compare", "checker-render", "layout", "checker-texture", "morph", "deform")
+#: what batch can run: every command but itself
+BATCH_COMMANDS = [c for c in COMMANDS if c != "batch"]
+
+
+def _shape(command):
+    """Whether a command takes an input file first, and whether it has ``--json``."""
+    cmd = load_command(command)
+    takes_input = bool(cmd.params) and isinstance(cmd.params[0], click.Argument)
+    return takes_input, any("--json" in p.opts for p in cmd.params if isinstance(p, click.Option))
 
 
 @click.command(context_settings={"ignore_unknown_options": True})
-@click.argument("command", type=click.Choice(COMMANDS))
+@click.argument("command", type=click.Choice(BATCH_COMMANDS))
 @click.argument("extra", nargs=-1, type=click.UNPROCESSED, metavar="[-- ARGS...]")
 @click.option("-g", "--glob", "patterns", multiple=True, metavar="PATTERN",
               help="Input files (repeatable; ** recurses). Each file is one job.")
@@ -28,6 +39,7 @@ COMMANDS = ("unwrap", "stats", "compare", "checker-render", "layout", "checker-t
 @click.option("--report", type=click.Path(dir_okay=False), default=None, metavar="FILE",
               help="Per-job results as JSON lines (in input order) and a last summary line.")
 @click.option("--force", is_flag=True, help="Run jobs whose outputs are newer than their inputs too.")
+@verbosity
 @click.pass_context
 def batch(ctx, command, extra, patterns, manifest, output, jobs, timeout, report, force):
     """Run COMMAND over many files: one isolated process per file, --jobs at a time.
@@ -40,14 +52,15 @@ def batch(ctx, command, extra, patterns, manifest, output, jobs, timeout, report
     Exit code: 0 if every job succeeded or was skipped, 1 if any failed or timed out,
     2 for a usage error.
     """
-    from ..batch import jobs_from_globs, jobs_from_manifest, run_batch, summary
+    from ..jobs.batch import jobs_from_globs, jobs_from_manifest, run_batch, summary
     from ..io import write_lines
 
     extra = [a for a in extra if a != "--"] if extra[:1] == ("--",) else list(extra)
     if bool(patterns) == bool(manifest):
         raise click.UsageError("give --glob patterns or a --manifest (one of them)")
-    job_list = (jobs_from_globs(command, patterns, output, extra) if patterns
-                else jobs_from_manifest(command, manifest, extra))
+    takes_input, has_json = _shape(command)
+    job_list = (jobs_from_globs(command, patterns, output, extra, prints_json=has_json) if patterns
+                else jobs_from_manifest(command, manifest, extra, takes_input=takes_input, prints_json=has_json))
     bar = None
     quiet = (ctx.find_root().obj or {}).get("verbose", 0) < 0
     if sys.stderr.isatty() and not quiet:

@@ -6,21 +6,10 @@ import sys
 import click
 
 from .. import __version__
+from .commands import COMMANDS, load_command
+from .options import set_verbosity
 
 log = logging.getLogger("uvtool")
-
-#: subcommand name -> "module:function" (imported lazily so --help stays instant)
-COMMANDS = {
-    "unwrap": "uvtool.cli.unwrap:unwrap",
-    "stats": "uvtool.cli.stats:stats",
-    "compare": "uvtool.cli.compare:compare",
-    "checker-render": "uvtool.cli.render:checker_render",
-    "checker-texture": "uvtool.cli.render:checker_texture",
-    "layout": "uvtool.cli.render:layout",
-    "morph": "uvtool.cli.morph:morph",
-    "deform": "uvtool.cli.deform:deform",
-    "batch": "uvtool.cli.batch:batch",
-}
 
 
 class LazyGroup(click.Group):
@@ -30,12 +19,7 @@ class LazyGroup(click.Group):
         return sorted(COMMANDS)
 
     def get_command(self, ctx, name):
-        if name not in COMMANDS:
-            return None
-        import importlib
-
-        mod, func = COMMANDS[name].split(":")
-        return getattr(importlib.import_module(mod), func)
+        return load_command(name)
 
 
 @click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
@@ -48,12 +32,13 @@ def cli(ctx, verbose, quiet):
 
     Exit codes: 0 success; 1 processing failed; 2 usage or input error
     (unreadable or invalid file, unsupported topology). Errors are one line on
-    stderr; no output file is written on failure.
+    stderr; no output file is written on failure. -v/-q work before or after
+    the command's name. Shell completion: eval "$(_UVTOOL_COMPLETE=bash_source uvtool)"
+    (zsh_source, fish_source for those shells).
     """
-    level = logging.WARNING - 10 * (verbose - quiet)
-    logging.basicConfig(level=max(logging.DEBUG, min(level, logging.CRITICAL)),
-                        format="uvtool: %(levelname)s: %(message)s", stream=sys.stderr)
-    ctx.obj = {"verbose": verbose - quiet}
+    logging.basicConfig(format="uvtool: %(levelname)s: %(message)s", stream=sys.stderr)
+    ctx.obj = {"verbose": 0}
+    set_verbosity(ctx, verbose - quiet)
 
 
 def main(argv=None):

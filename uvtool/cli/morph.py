@@ -1,13 +1,13 @@
 """`uvtool morph`."""
 
-import json
 import logging
 
 import click
 
-log = logging.getLogger("uvtool")
+from ..morph.registry import MORPH_METHODS
+from .options import JSON, REPORT, given, method_option, print_json, verbosity
 
-METHODS = ("linear", "poisson", "shells")  # keys of uvtool.morph.registry.MORPH_METHODS
+log = logging.getLogger("uvtool")
 
 
 def _floats(ctx, param, value):
@@ -23,10 +23,7 @@ def _floats(ctx, param, value):
 @click.argument("keys", nargs=-1, required=True, type=click.Path(dir_okay=False), metavar="A B [C ...]")
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False), metavar="OUTDIR",
               help="Folder of the frames (created if missing): PREFIX_0000.obj, ...")
-@click.option("-m", "--method", type=click.Choice(METHODS), default="poisson", show_default=True,
-              help="linear: vertex blending; poisson: per-triangle rotations and stretches with Poisson "
-                   "reconstruction (Xu et al. 2005); shells: blended lengths, dihedral angles and areas "
-                   "under the discrete shell energy (Winkler et al. 2010).")
+@method_option(MORPH_METHODS, MORPH_METHODS.help() + ".")
 @click.option("--frames", type=click.IntRange(1, 100000), default=None,
               help="Frames evenly spaced from the first key to the last [default: quarter steps].")
 @click.option("--t", "times", callback=_floats, default=None, metavar="T1,T2,...",
@@ -39,27 +36,25 @@ def _floats(ctx, param, value):
                    "curve through all of them.")
 @click.option("--format", "fmt", type=click.Choice(["obj", "ply"]), default="obj", show_default=True)
 @click.option("--prefix", default="frame", show_default=True, help="File name prefix of the frames.")
-@click.option("--shell-lambda", type=click.FloatRange(0, min_open=True), default=1.0, show_default=True,
-              help="shells: weight of the membrane terms (lengths, areas) against bending.")
-@click.option("--iterations", type=click.IntRange(1, 1000), default=50, show_default=True,
-              help="shells: Gauss-Newton iterations at most per frame.")
-@click.option("--report", type=click.Path(dir_okay=False), default=None, metavar="JSON",
-              help="Also write a JSON report (per frame: t, weights, volume and area ratios).")
-@click.option("--json", "as_json", is_flag=True, help="Print the report as JSON on stdout.")
+@click.option("--shell-lambda", type=click.FloatRange(0, min_open=True), default=None,
+              help="shells: weight of the membrane terms (lengths, areas) against bending [default: 1].")
+@click.option("--iterations", type=click.IntRange(1, 1000), default=None,
+              help="shells: Gauss-Newton iterations at most per frame [default: 50].")
+@REPORT
+@JSON
+@verbosity
 def morph(keys, output, method, frames, times, weights, path, fmt, prefix, shell_lambda, iterations, report,
           as_json):
     """Interpolate between poses of one mesh (same vertices and faces) and write the frames.
 
     Frames keep the first key's vertex order, faces and UVs."""
-    from ..morph.job import morph_files
+    from ..jobs.morph import morph_files
 
     if len(keys) < 2:
         raise click.UsageError("morph needs at least two keys")
-    opts = {"lam": shell_lambda, "iterations": iterations} if method == "shells" else {}
     rep = morph_files(list(keys), output, frames=frames, times=times, weights=weights, method=method, path=path,
-                      fmt=fmt, prefix=prefix, report=report, options=opts)
+                      fmt=fmt, prefix=prefix, report=report, options=given(lam=shell_lambda, iterations=iterations))
     for fr in rep["frames"]:
         log.info("%s: t=%s volume ratio %s", fr["file"], fr["t"],
                  ", ".join(f"{r:.3f}" for r in fr["volume_ratio"] if r is not None))
-    if as_json:
-        click.echo(json.dumps(rep, indent=2, sort_keys=True))
+    print_json(rep, as_json)

@@ -1,14 +1,25 @@
-"""Options shared by several commands."""
+"""Options shared by several commands, each declared once, and the verbosity flags every
+command accepts after its name too."""
 
+import logging
 import os
+import sys
 
 import click
 
 INPUT = click.argument("input_path", metavar="INPUT", type=click.Path(dir_okay=False))
 
 
-def output_option(exts):
-    """``-o/--output`` with the allowed extensions checked before any work starts."""
+def _formats(kind):
+    from ..io.formats import IMAGE_FORMATS, MESH_WRITERS
+
+    return list(MESH_WRITERS) if kind == "mesh" else list(IMAGE_FORMATS)
+
+
+def output_option(kind="mesh"):
+    """``-o/--output`` of a mesh or image file, its extension (from the IO format table) and
+    folder checked before any work starts."""
+    exts = _formats(kind)
 
     def check(ctx, param, value):
         ext = os.path.splitext(value)[1].lower()
@@ -25,9 +36,58 @@ def output_option(exts):
                         help=f"Output file ({', '.join(exts)}), written atomically.")
 
 
-def report_option():
-    return click.option("--report", type=click.Path(dir_okay=False), default=None, metavar="JSON",
-                        help="Also write a JSON report (repairs, topology, metrics, timings).")
+RESOLUTION = click.option("--resolution", type=click.IntRange(64, 16384), default=2048, show_default=True,
+                          help="Atlas size in pixels: the grid of the padding, of the pixel-level overlap "
+                               "check and of utilization (512-8192 typical).")
+PADDING = click.option("--padding", type=click.IntRange(0, 64), default=4, show_default=True,
+                       help="Pixels kept free between charts; charts closer than this count as overlapping.")
+REPORT = click.option("--report", type=click.Path(dir_okay=False), default=None, metavar="JSON",
+                      help="Also write the report as a JSON file.")
+JSON = click.option("--json", "as_json", is_flag=True, help="Print the report as JSON on stdout.")
+
+
+def method_option(registry, help_text, short="-m"):
+    """``-m/--method`` whose choices and default are the registry's (`uvtool.registry.Registry`)."""
+    return click.option(short, "--method", type=click.Choice(list(registry)), default=registry.default,
+                        show_default=True, help=help_text)
+
+
+def given(**options):
+    """The options the user gave (not None), as a dict: the method checks them against its
+    declared options."""
+    return {k: v for k, v in options.items() if v is not None}
+
+
+def print_json(rep, as_json):
+    """The report on stdout when ``--json`` is given."""
+    if as_json:
+        import json
+
+        click.echo(json.dumps(rep, indent=2, sort_keys=True))
+
+
+def set_verbosity(ctx, delta):
+    """Add `delta` to the verbosity of the whole run and set the log level from it."""
+    root = ctx.find_root()
+    root.obj = root.obj or {}
+    root.obj["verbose"] = root.obj.get("verbose", 0) + delta
+    level = logging.WARNING - 10 * root.obj["verbose"]
+    logging.getLogger().setLevel(max(logging.DEBUG, min(level, logging.CRITICAL)))
+
+
+def _count(delta):
+    def callback(ctx, param, value):
+        if value:
+            set_verbosity(ctx, delta * value)
+    return callback
+
+
+def verbosity(f):
+    """``-v``/``-q`` after the subcommand's name, as before it (``uvtool unwrap -q ...``)."""
+    f = click.option("-q", "--quiet", count=True, expose_value=False, callback=_count(-1),
+                     help="Less log output on stderr (repeatable).")(f)
+    return click.option("-v", "--verbose", count=True, expose_value=False, callback=_count(1),
+                        help="More log output on stderr (repeatable).")(f)
 
 
 class FaceProgress:
@@ -38,8 +98,6 @@ class FaceProgress:
     """
 
     def __init__(self, ctx, label):
-        import sys
-
         root = ctx.find_root().obj or {}
         self.enabled = sys.stderr.isatty() and root.get("verbose", 0) >= 0
         self.label = label

@@ -1,26 +1,23 @@
 """`uvtool unwrap`."""
 
-import json
 import logging
+import os
 
 import click
 
 from ..param.registry import METHODS
-from .options import INPUT, output_option, report_option
+from .options import INPUT, JSON, PADDING, REPORT, RESOLUTION, FaceProgress, given, output_option, print_json, verbosity
 
 log = logging.getLogger("uvtool")
 
 
-def _method_names():
-    return sorted(METHODS) + ["xatlas"]
-
-
 @click.command()
 @INPUT
-@output_option([".obj", ".ply", ".glb"])
-@click.option("-m", "--method", type=click.Choice(_method_names()), default=None,
-              help="Flattener: of the single chart of a disk (default slim) or of each atlas chart "
-                   "(default arap); 'xatlas' runs the xatlas baseline instead (see docs/methods.md).")
+@output_option("mesh")
+@click.option("-m", "--method", type=click.Choice(list(METHODS) + ["xatlas"]), default=None,
+              help=f"Flattener: of the single chart of a disk [default: {METHODS.default}] or of each atlas "
+                   "chart [default: arap]; 'xatlas' runs the xatlas baseline instead (see docs/methods.md). "
+                   + METHODS.help() + ".")
 @click.option("--atlas", is_flag=True, help="Make an atlas even when the mesh is a single disk.")
 @click.option("--max-stretch", type=click.FloatRange(1.0, min_open=True), default=None, metavar="L2",
               help="Atlas: split charts until each one's Sander L2 stretch is at most this [default: 1.05]. "
@@ -28,15 +25,14 @@ def _method_names():
 @click.option("--max-charts", type=click.IntRange(1), default=None, metavar="N",
               help="Atlas: stop splitting for stretch at N charts (charts are still split where a "
                    "flattening flips or overlaps).")
-@click.option("--resolution", type=click.IntRange(64, 16384), default=2048, show_default=True,
-              help="Atlas size in pixels, for padding and the pixel-level overlap check (512-8192 typical).")
-@click.option("--padding", type=click.IntRange(0, 64), default=4, show_default=True,
-              help="Atlas: pixels kept free around every chart.")
+@RESOLUTION
+@PADDING
 @click.option("--texels-per-unit", type=click.FloatRange(0, min_open=True), default=None, metavar="T",
               help="Atlas: fixed texel density (pixels per unit of the mesh's length) instead of the "
                    "largest that fits; fails if the charts do not fit.")
-@click.option("--boundary", type=click.Choice(["circle", "square"]), default="circle", show_default=True,
-              help="Convex boundary shape for fixed-boundary methods (tutte, harmonic, mean-value).")
+@click.option("--boundary", type=click.Choice(["circle", "square"]), default=None,
+              help="Convex boundary shape of the fixed-boundary methods (tutte, harmonic, mean-value) "
+                   "[default: circle].")
 @click.option("--iterations", type=click.IntRange(1, 10000), default=None,
               help="Maximum iterations of iterative methods (arap, slim, scp).")
 @click.option("--chart-ids", type=click.Path(dir_okay=False), default=None, metavar="TXT",
@@ -47,8 +43,9 @@ def _method_names():
               help="Also write the UV layout coloured by per-face L2 stretch, with a colour bar.")
 @click.option("--image-size", type=click.IntRange(8, 16384), default=1024, show_default=True,
               help="Side of the --layout and --heatmap images in pixels.")
-@report_option()
-@click.option("--json", "as_json", is_flag=True, help="Print the report as JSON on stdout.")
+@REPORT
+@JSON
+@verbosity
 def unwrap(input_path, output, method, atlas, max_stretch, max_charts, resolution, padding, texels_per_unit,
            boundary, iterations, chart_ids, layout, heatmap, image_size, report, as_json):
     """Flatten any mesh into [0,1]^2: one chart for a disk, else a packed atlas.
@@ -59,19 +56,14 @@ def unwrap(input_path, output, method, atlas, max_stretch, max_charts, resolutio
     checked: no flipped triangle, no mirrored chart, no overlap at pixel level
     (with the padding), all UVs in [0,1]^2.
     """
-    import os
-
-    from ..unwrap import unwrap_file
+    from ..jobs.unwrap import unwrap_file
 
     extras = [e for e in (report, chart_ids, layout, heatmap) if e]
     if os.path.abspath(output) in {os.path.abspath(e) for e in extras} or \
             len({os.path.abspath(e) for e in extras}) < len(extras):
         raise click.UsageError("--report, --chart-ids, --layout, --heatmap and the output must be different files")
-
-    from .options import FaceProgress
-
     with FaceProgress(click.get_current_context(), f"unwrap {os.path.basename(input_path)}") as progress:
-        rep = unwrap_file(input_path, output, method=method, boundary=boundary, iterations=iterations,
+        rep = unwrap_file(input_path, output, method=method, options=given(boundary=boundary, iterations=iterations),
                           report=report, atlas=atlas, max_stretch=max_stretch, max_charts=max_charts,
                           resolution=resolution, padding=padding, texels_per_unit=texels_per_unit,
                           chart_ids=chart_ids, layout=layout, heatmap=heatmap, image_size=image_size,
@@ -84,5 +76,4 @@ def unwrap(input_path, output, method, atlas, max_stretch, max_charts, resolutio
     log.info("%s -> %s: %s %s, %d faces, %d charts, L2 stretch %s, utilization %.3f, %.3f s", input_path, output,
              rep["mode"], rep["method"], m["faces"], rep["charts"], m["stretch_l2"], rep["utilization"],
              rep["timings"]["total"])
-    if as_json:
-        click.echo(json.dumps(rep, indent=2, sort_keys=True))
+    print_json(rep, as_json)

@@ -22,8 +22,6 @@ Two formats:
 A vertex in a handle and in the fixed set is a handle vertex. Everything else is free.
 """
 
-import json
-import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -128,47 +126,19 @@ def interpolate_transform(M, s):
     return out
 
 
-def _numbers(lines, path):
-    rows = []
-    for ln in lines:
-        t = ln.split("#", 1)[0].strip()
-        if t:
-            try:
-                rows.append([float(x) for x in t.split()])
-            except ValueError:
-                raise InputError(f"not a number: {t[:40]!r}", path) from None
-    return rows
-
-
-def read_sel_def(path, n):
-    """Read a survey ``.sel`` + ``.def`` pair for a mesh of n vertices."""
-    base, ext = os.path.splitext(os.fspath(path))
-    sel, dfn = base + ".sel", base + ".def"
-    for p in (sel, dfn):
-        if not os.path.isfile(p):
-            raise InputError("file not found (a .sel needs its .def beside it, and the reverse)", p)
-    try:
-        with open(sel) as fh:
-            status = _numbers(fh, sel)
-        with open(dfn) as fh:
-            rows = _numbers(fh, dfn)
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read: {exc}", path) from None
-    st = np.array([r[0] for r in status if len(r) == 1], dtype=np.float64)
-    if len(st) != len(status):
-        raise InputError("expected one status per line", sel)
+def survey_handles(status, M, n, path=""):
+    """Handles of the survey's format: a status per vertex (0 fixed, 1 free, 2 handle) and the
+    handle's 4x4 transform, for a mesh of `n` vertices."""
+    st = np.asarray(status, dtype=np.float64)
     if len(st) != n:
-        raise InputError(f"has {len(st)} vertex statuses, the mesh has {n} vertices", sel)
+        raise InputError(f"has {len(st)} vertex statuses, the mesh has {n} vertices", path)
     if not np.isin(st, (0, 1, 2)).all():
-        raise InputError("statuses must be 0 (fixed), 1 (free) or 2 (handle)", sel)
-    M = np.array(rows, dtype=np.float64)
-    if M.shape != (4, 4):
-        raise InputError(f"expected a 4x4 matrix, got shape {M.shape}", dfn)
-    M = check_affine(M, dfn)
+        raise InputError("statuses must be 0 (fixed), 1 (free) or 2 (handle)", path)
+    M = check_affine(np.asarray(M, dtype=np.float64), path)
     handle = np.flatnonzero(st == 2)
     if not len(handle):
-        raise InputError("no handle vertex (status 2)", sel)
-    return Handles(fixed=np.flatnonzero(st == 0), groups=[(handle, [("matrix", M)])], source=sel)
+        raise InputError("no handle vertex (status 2)", path)
+    return Handles(fixed=np.flatnonzero(st == 0), groups=[(handle, [("matrix", M)])], source=path)
 
 
 def check_affine(M, path=""):
@@ -273,41 +243,20 @@ def transform(spec, path=""):
     raise InputError(f"unknown transform {list(spec)!r} (use translate, rotate, scale or matrix)", path)
 
 
-def _load_document(path):
-    try:
-        with open(path) as fh:
-            text = fh.read()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read: {exc}", path) from None
-    if os.path.splitext(path)[1].lower() in (".yaml", ".yml"):
-        import yaml
-
-        try:
-            return yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            raise InputError(f"invalid YAML: {str(exc).splitlines()[0]}", path) from None
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"invalid JSON: {exc}", path) from None
-
-
-def read_handles(path, V):
-    """Handles from a ``.sel``/``.def`` pair or a JSON/YAML document, for rest positions V (n, 3).
+def build_handles(spec, V):
+    """Handles for rest positions V (n, 3) from a parsed handle file (`uvtool.io.handles`).
 
     Raises
     ------
     InputError
-        Unreadable file, bad selector or transform, ids out of range, an empty handle.
+        Bad selector or transform, ids out of range, an empty handle, statuses that do not
+        fit the mesh.
     """
-    path = os.fspath(path)
     V = np.asarray(V, dtype=np.float64)
-    ext = os.path.splitext(path)[1].lower()
-    if ext in (".sel", ".def"):
-        return read_sel_def(path, len(V))
-    if not os.path.isfile(path):
-        raise InputError("file not found", path)
-    doc = _load_document(path)
+    path = spec.source
+    if spec.status is not None:
+        return survey_handles(spec.status, spec.matrix, len(V), spec.status_source)
+    doc = spec.document
     if not isinstance(doc, dict):
         raise InputError("expected an object with 'fixed' and 'handles'", path)
     unknown = set(doc) - {"fixed", "handles", "weight"}

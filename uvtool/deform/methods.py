@@ -1,6 +1,6 @@
 """Handle-based deformation methods. Each factors once, then solves for any handle targets.
 
-A method is a class with ``__init__(self, V, F, ids, weight=None, **options)`` (rest
+A method is a class with ``__init__(self, V, F, ids, weight=None, handles=None, **options)`` (rest
 positions, faces, constrained vertex ids, soft-constraint weight or None for hard
 constraints) and ``solve(self, targets, init=None, fraction=1.0) -> (V, info)`` (targets: (c, 3)
 positions of ``ids``; init: a starting shape for the nonlinear methods, e.g. the previous
@@ -35,20 +35,20 @@ from ..energies.shell import ShellTargets, minimize_shell, shell_quantities, she
 from ..errors import ProcessingError
 from ..geometry.rotations import best_rotations, polar, rotation_exp, rotation_log
 from ..operators.cotangent import cotangent_stiffness
-from ..operators.geometry import doublearea
+from ..geometry.measures import doublearea
 from ..operators.gradient import gradient
 from ..operators.mass import mass_matrix
 from ..solvers import FixedSolver, SPDSolver
 
 
-def _factor(Q, ids, weight, backend="auto"):
+def _factor(Q, ids, weight, columns=1):
     """Minimizer of 1/2 u^T Q u with u[ids] = a (hard) or + weight/2 |u[ids] - a|^2 (soft)."""
     try:
         if weight is None:
-            return FixedSolver(Q, ids, backend=backend)
+            return FixedSolver(Q, ids, columns=columns)
         n = Q.shape[0]
         A = sp.csr_matrix((np.ones(len(ids)), (np.arange(len(ids)), ids)), shape=(len(ids), n))
-        return SPDSolver((Q + weight * (A.T @ A)).tocsr(), backend=backend)
+        return SPDSolver((Q + weight * (A.T @ A)).tocsr(), columns=columns)
     except Exception as exc:
         raise ProcessingError(f"the system could not be factored ({exc}); is every part of the mesh "
                               "constrained somewhere?") from None
@@ -68,7 +68,7 @@ def _solve(factor, ids, values, weight, n, c=None):
 class _Quadratic:
     """A quadratic energy of the displacement, factored once."""
 
-    def __init__(self, V, F, ids, weight=None, **options):
+    def __init__(self, V, F, ids, weight=None, handles=None):
         self.V = np.asarray(V, dtype=np.float64)
         self.F = np.asarray(F, dtype=np.int64)
         self.ids, self.weight = np.asarray(ids, dtype=np.int64), weight
@@ -101,7 +101,7 @@ class BiLaplacian(_Quadratic):
 class GradientEditing:
     """Handle transforms propagated by harmonic fields, then Poisson reconstruction."""
 
-    def __init__(self, V, F, ids, weight=None, handles=None, factor=None, **options):
+    def __init__(self, V, F, ids, weight=None, handles=None, factor=None):
         self.V = np.asarray(V, dtype=np.float64)
         self.F = np.asarray(F, dtype=np.int64)
         self.ids, self.weight = np.asarray(ids, dtype=np.int64), weight
@@ -152,9 +152,8 @@ class Arap:
     with ``b_ij = smoothness * A * max(w_ij, 0)`` and ``A`` the surface area, so that
     `smoothness` is scale-free (SR-ARAP, Levi and Gotsman 2014). The second term is a
     bending stiffness: plain ARAP (``smoothness=0``) measures only the spokes, and under a
-    large bend or twist of a thin part it prefers a sharp crease to a smooth bend (measured:
-    its energy at the creased shape is 4-14x lower than at the smooth one; see
-    docs/deform_results.md). The local step maximizes ``tr(R_i (S_i + 2 sum_j b_ij R_j^T))``
+    large bend or twist of a thin part it prefers a sharp crease to a smooth bend (its energy
+    is lower at the creased shape: docs/deform_results.md). The local step maximizes ``tr(R_i (S_i + 2 sum_j b_ij R_j^T))``
     with the neighbours' rotations of the previous iteration (``S_i = sum_j w_ij e_ij
     (x_i - x_j)^T``); the global step is plain ARAP's, one factorization for all iterations.
 
@@ -172,8 +171,7 @@ class Arap:
         1e-3 to 1e-1 give nearly the same smooth shapes.
     """
 
-    def __init__(self, V, F, ids, weight=None, iterations=100, tol=1e-7, handles=None, smoothness=1e-3,
-                 **options):
+    def __init__(self, V, F, ids, weight=None, iterations=100, tol=1e-7, handles=None, smoothness=1e-3):
         self.V = np.asarray(V, dtype=np.float64)
         self.F = np.asarray(F, dtype=np.int64)
         self.ids, self.weight = np.asarray(ids, dtype=np.int64), weight
@@ -205,10 +203,9 @@ class Arap:
         area = 0.5 * float(doublearea(self.V, self.F).sum())
         self.b = self.smoothness * area * np.maximum(w, 0.0)  # rotation coupling b_ij
         self.B = sp.csr_matrix((self.b, (i, j)), shape=(n, n))
-        # one factor, a 3-column solve per iteration: cholespy's CHOLMOD solves the three
-        # columns in one pass over the factor (cvxopt's goes column by column: 5 vs 17-19 ms
-        # at 41k unknowns), which outweighs its slower factorization over the iterations
-        self.factor = _factor(self.L, self.ids, weight, backend="cholespy")
+        # one factor, a 3-column solve per iteration: SPDSolver picks the backend that solves
+        # the three columns fastest
+        self.factor = _factor(self.L, self.ids, weight, columns=3)
         self.start = None
         if handles is not None and handles.groups:
             self.start = GradientEditing(V, F, ids, weight=weight, handles=handles, factor=self.factor)
@@ -281,8 +278,7 @@ class Arap:
 class Shells:
     """Discrete shell energy towards the rest shape, Gauss-Newton under the constraints."""
 
-    def __init__(self, V, F, ids, weight=None, lam=1.0, iterations=50, handles=None, smoothness=1e-3,
-                 **options):
+    def __init__(self, V, F, ids, weight=None, lam=1.0, iterations=50, handles=None, smoothness=1e-3):
         self.V = np.asarray(V, dtype=np.float64)
         self.F = np.asarray(F, dtype=np.int64)
         self.ids = np.asarray(ids, dtype=np.int64)

@@ -27,6 +27,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..solvers import SPDSolver
+from ..topology.adjacency import face_adjacency
 from ..topology.edges import unique_edges
 
 
@@ -62,25 +63,17 @@ def shell_topology(F, n):
     F = np.asarray(F, dtype=np.int64)
     m = len(F)
     E, inv = unique_edges(F)
-    # directed_edges' row k m + f runs F[f, k+1] -> F[f, k+2]: half-edge (f, k) here runs
-    # F[f, k] -> F[f, k+1], which is its row ((k - 1) mod 3) m + f
-    he = np.stack([inv[((k - 1) % 3) * m + np.arange(m)] for k in range(3)], axis=1)
-    f = np.repeat(np.arange(m), 3)
-    k = np.tile(np.arange(3), m)
-    e = he.reshape(-1)
-    order = np.argsort(e, kind="stable")
-    e_s = e[order]
-    count = np.bincount(e_s, minlength=len(E))
-    starts = np.searchsorted(e_s, np.arange(len(E)))
-    two = np.flatnonzero(count == 2)
-    h1, h2 = order[starts[two]], order[starts[two] + 1]  # flat indices 3 f + k
-    f1, k1, f2, k2 = f[h1], k[h1], f[h2], k[h2]
-    a, b = F[f1, k1], F[f1, (k1 + 1) % 3]
-    opposite = F[f2, (k2 + 1) % 3] == a  # face 2 runs the edge b -> a
-    keep = opposite & (f1 != f2)
-    two, f1, k1, f2, k2, a, b = two[keep], f1[keep], k1[keep], f2[keep], k2[keep], a[keep], b[keep]
-    c = F[f1, (k1 + 2) % 3]
-    d = F[f2, (k2 + 2) % 3]
+    count = np.bincount(inv, minlength=len(E))
+    fa, fb, consistent, ka, kb = face_adjacency(F, corners=True)
+    edge = inv[ka * m + fa]
+    keep = consistent & (count[edge] == 2)
+    fa, fb, ka, kb, two = fa[keep], fb[keep], ka[keep], kb[keep], edge[keep]
+    # face 1 is the lower face; corner k is opposite its half-edge F[f, k+1] -> F[f, k+2]
+    first = fa < fb
+    f1, k1 = np.where(first, fa, fb), np.where(first, ka, kb)
+    f2, k2 = np.where(first, fb, fa), np.where(first, kb, ka)
+    a, b = F[f1, (k1 + 1) % 3], F[f1, (k1 + 2) % 3]
+    c, d = F[f1, k1], F[f2, k2]
     return ShellTopology(F=F, E=np.asarray(E, dtype=np.int64), hinge=two, abcd=np.stack([a, b, c, d], axis=1),
                          hinge_faces=np.stack([f1, f2], axis=1), n=int(n))
 

@@ -5,7 +5,7 @@ heatmaps, so that all of them measure a map the same way.
 """
 
 from .jacobian import (local_gradients, jacobians, svd_2x2, singular_values_2x2,
-                       closest_rotations, assemble_scalar_stiffness, assemble_rhs)
+                       closest_rotations, assemble_scalar_stiffness)
 
 __all__ = ["local_gradients", "jacobians", "svd_2x2", "singular_values_2x2", "closest_rotations",
-           "assemble_scalar_stiffness", "assemble_rhs"]
+           "assemble_scalar_stiffness"]

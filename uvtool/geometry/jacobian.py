@@ -3,7 +3,7 @@
 import numpy as np
 import scipy.sparse as sp
 
-from ..operators.geometry import face_frames
+from .measures import face_frames
 
 
 def local_gradients(V, F):
@@ -125,17 +125,6 @@ def assemble_scalar_stiffness(G, w, F, n):
     rows = np.repeat(F, 3, axis=1).ravel()
     cols = np.tile(F, (1, 3)).ravel()
     return rows, cols, K.ravel()
-
-
-def assemble_rhs(G, T, w, F, n):
-    """Right-hand side of ``min sum_f w_f |J_f - T_f|^2`` over the UVs, (n, 2).
-
-    ``rhs[:, r] = sum_f w_f sum_k G_f,k . T_f[r]`` scattered to the face's corners.
-    """
-    # contribution of corner k of face f to coordinate r: w_f * <T_f[r, :], G_f[k, :]>
-    c = np.matmul(G, np.swapaxes(T, 1, 2)) * w[:, None, None]
-    idx = F.ravel()
-    return np.stack([np.bincount(idx, weights=c[:, :, r].ravel(), minlength=n) for r in (0, 1)], axis=1)
 
 
 def triplets_to_csr(rows, cols, vals, shape):

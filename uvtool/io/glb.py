@@ -14,25 +14,13 @@ import struct
 import numpy as np
 
 from ..errors import InputError
-from .write import atomic_write
+from .atomic import atomic_write
 
 # glTF constants
 _FLOAT, _UINT = 5126, 5125
 _ARRAY_BUFFER, _ELEMENT_ARRAY_BUFFER = 34962, 34963
 # an atlas is sampled clamped: charts may touch its border (padding is kept between charts)
 _LINEAR, _LINEAR_MIPMAP_LINEAR, _CLAMP_TO_EDGE = 9729, 9987, 33071
-
-
-def checker_texture(size=1024, squares=16):
-    """The checkerboard of `uvtool.render.layout.checker_texture` (with lines), as uint8.
-
-    Returns
-    -------
-    (size, size, 3) uint8
-    """
-    from ..render.layout import checker_texture as _checker
-
-    return np.ascontiguousarray(np.rint(_checker(size, squares, lines=True) * 255).astype(np.uint8))
 
 
 def _png(image):
@@ -58,8 +46,8 @@ def _pad(b, fill=b"\x00"):
     return b + fill * (-len(b) % 4)
 
 
-def write_glb(path, V, F, UV, FUV=None, texture=None, checker=16):
-    """Write a .glb whose material shows `texture` (default: a checkerboard) through the UVs.
+def write_glb(path, V, F, UV, FUV=None, texture=None):
+    """Write a .glb whose material shows `texture` through the UVs.
 
     Parameters
     ----------
@@ -72,10 +60,9 @@ def write_glb(path, V, F, UV, FUV=None, texture=None, checker=16):
     UV : (k, 2) float64
     FUV : (m, 3) int64, optional
         Per-corner UV indices (defaults to F).
-    texture : (h, w, 3) or (h, w, 4) or (h, w) uint8, optional
-        Row 0 is the top of the image (v = 1). Embedded as PNG.
-    checker : int
-        Squares per side of the default ``checker_texture(1024, checker)``.
+    texture : (h, w, 3) or (h, w, 4) or (h, w) uint8
+        Row 0 is the top of the image (v = 1). Embedded as PNG. Required: a glTF material
+        needs an image (the jobs pass `uvtool.render.layout.checker_image`).
     """
     if UV is None:
         raise InputError("GLB output needs texture coordinates", path)
@@ -86,7 +73,7 @@ def write_glb(path, V, F, UV, FUV=None, texture=None, checker=16):
     if F.ndim != 2 or F.shape[1] != 3 or FUV.shape != F.shape or len(F) == 0:
         raise InputError(f"write_glb needs non-empty F (m, 3) and FUV of the same shape, got {F.shape}, {FUV.shape}", path)
     if texture is None:
-        texture = checker_texture(1024, checker)
+        raise InputError("GLB output needs a texture image", path)
     texture = np.asarray(texture)
     if texture.dtype != np.uint8 or texture.ndim not in (2, 3) or (texture.ndim == 3 and texture.shape[2] not in (3, 4)):
         raise InputError("texture must be a uint8 (h, w), (h, w, 3) or (h, w, 4) array", path)

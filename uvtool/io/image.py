@@ -10,15 +10,13 @@ import os
 import numpy as np
 
 from ..errors import InputError, ProcessingError
-from .write import atomic_path, check_output_path
-
-#: extension -> 8-bit (True) or float (False)
-IMAGE_FORMATS = {".png": True, ".jpg": True, ".jpeg": True, ".tif": True, ".tiff": True, ".exr": False}
+from .formats import IMAGE_FORMATS, extension
+from .atomic import atomic_path, check_output_path
 
 
 def check_image_path(path):
     """Raise InputError unless `path` has an image extension and a writable folder."""
-    ext = os.path.splitext(os.fspath(path))[1].lower()
+    ext = extension(path)
     if ext not in IMAGE_FORMATS:
         raise InputError(f"unknown image format {ext or '(no extension)'!r} "
                          f"(use {', '.join(IMAGE_FORMATS)})", path)

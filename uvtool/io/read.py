@@ -7,10 +7,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
+from .formats import MESH_READERS, extension
 from .obj import read_obj
-
-#: extensions we read, mapped to trimesh's file type names
-MESH_FORMATS = {".obj": "obj", ".ply": "ply", ".off": "off", ".stl": "stl", ".glb": "glb", ".gltf": "gltf"}
 
 
 @dataclass
@@ -47,13 +45,13 @@ def _check_file(path):
         raise InputError("is a directory, not a mesh file", path)
     if not os.access(path, os.R_OK):
         raise InputError("file is not readable (permission denied)", path)
-    ext = os.path.splitext(path)[1].lower()
-    if ext not in MESH_FORMATS:
-        known = ", ".join(sorted(MESH_FORMATS))
+    ext = extension(path)
+    if ext not in MESH_READERS:
+        known = ", ".join(sorted(MESH_READERS))
         raise InputError(f"unknown mesh format {ext or '(no extension)'!r}; expected one of {known}", path)
     if os.path.getsize(path) == 0:
         raise InputError("file is empty", path)
-    file_type = MESH_FORMATS[ext]
+    file_type = MESH_READERS[ext]
     if file_type in ("obj", "off"):
         with open(path, "rb") as fh:
             if b"\x00" in fh.read(1 << 16):

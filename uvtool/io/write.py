@@ -1,60 +1,11 @@
-"""Writing meshes, reports and other files atomically (temporary file, then rename)."""
+"""Writers of meshes (OBJ, PLY), reports and text files, each written atomically."""
 
-import contextlib
 import json
-import os
-import tempfile
 
 import numpy as np
 
 from ..errors import InputError
-
-
-def check_output_path(path):
-    """Raise InputError unless `path` can be written: its folder exists and it is not a folder."""
-    path = os.fspath(path)
-    if os.path.isdir(path):
-        raise InputError("output path is a directory", path)
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise InputError("output folder does not exist", path)
-
-
-@contextlib.contextmanager
-def atomic_path(path, suffix=".tmp"):
-    """A temporary path beside `path`, renamed over `path` when the block succeeds.
-
-    The block writes the file at the yielded path (by any means: a library that wants a
-    file name, say); on any failure the temporary file is removed and `path` is untouched.
-    `suffix` ends the temporary name (some writers choose the format by it).
-    """
-    path = os.fspath(path)
-    check_output_path(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=suffix, dir=folder)
-    os.close(fd)
-    try:
-        yield tmp
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-
-
-@contextlib.contextmanager
-def atomic_write(path, mode="w"):
-    """Open a temporary file beside `path`; rename it over `path` only on success.
-
-    A failure inside the block removes the temporary file, so no partial output
-    is ever left at `path`.
-    """
-    with atomic_path(path) as tmp:
-        with open(tmp, mode) as fh:
-            yield fh
-            fh.flush()
-            os.fsync(fh.fileno())
+from .atomic import atomic_write
 
 
 def _rows(A):
@@ -126,18 +77,28 @@ def write_ply(path, V, F, UV=None, FUV=None):
         fh.write(farr.tobytes())
 
 
-def write_mesh(path, V, F, UV=None, FUV=None, header=None):
-    """Write OBJ, PLY or GLB (with a checker texture), chosen by the extension of `path`."""
-    ext = os.path.splitext(os.fspath(path))[1].lower()
-    if ext == ".obj":
-        return write_obj(path, V, F, UV, FUV, header=header)
-    if ext == ".ply":
-        return write_ply(path, V, F, UV, FUV)
-    if ext == ".glb":
-        from .glb import write_glb
+def write_mesh(path, V, F, UV=None, FUV=None, header=None, texture=None):
+    """Write a mesh in the format of `path`'s extension (`uvtool.io.formats.MESH_WRITERS`).
 
-        return write_glb(path, V, F, UV, FUV)
-    raise InputError(f"unsupported output format {ext or '(no extension)'!r}; use .obj, .ply or .glb", path)
+    `header` (text) goes where the format has comments (OBJ); `texture` (a uint8 image) is
+    embedded where the format holds one (GLB, where it is required). Formats ignore what they
+    cannot hold.
+    """
+    from .formats import MESH_WRITERS, extension
+
+    ext = extension(path)
+    if ext not in MESH_WRITERS:
+        raise InputError(f"unsupported output format {ext or '(no extension)'!r}; use {', '.join(MESH_WRITERS)}",
+                         path)
+    entry = MESH_WRITERS[ext]
+    given = {"header": header, "texture": texture}
+    return entry(path, V, F, UV, FUV, **{k: v for k, v in given.items() if k in entry.options})
+
+
+def write_text(path, text):
+    """Write a text file atomically."""
+    with atomic_write(path) as fh:
+        fh.write(text)
 
 
 def write_lines(path, values):

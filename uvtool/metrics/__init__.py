@@ -1,5 +1,2 @@
-"""Distortion metrics of a UV map, from the per-face singular values of its Jacobian."""
-
-from .distortion import face_singular_values, distortion_metrics, boundary_self_intersections
-
-__all__ = ["face_singular_values", "distortion_metrics", "boundary_self_intersections"]
+"""Distortion metrics of a UV map (from the per-face singular values of its Jacobian), of atlases
+and of deformations; `registry.FACE_METRICS` lists the per-face ones."""

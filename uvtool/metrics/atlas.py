@@ -8,46 +8,13 @@ windings are inconsistent (see :func:`atlas_metrics`).
 """
 
 import numpy as np
-import scipy.sparse as sp
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 from scipy.spatial import cKDTree
 
-from ..operators.geometry import doublearea, signed_doublearea_2d
+from ..geometry.measures import doublearea, signed_doublearea_2d, unit_box
+from ..topology.adjacency import face_adjacency, face_graph
 from ..topology.edges import boundary_edges, directed_edges, unique_edges
-from .distortion import _num, _segments_intersect, _unit, distortion_metrics
-
-
-def _uv_edge_pairs(FUV):
-    """Pairs of faces sharing a UV edge, and whether the two run opposite ways.
-
-    Returns
-    -------
-    fa, fb : (p,) int64
-        Faces; an edge used by more than two faces gives a chain of pairs.
-    consistent : (p,) bool
-        True where the two half-edges run in opposite directions (the faces'
-        windings agree across the edge).
-    """
-    m = len(FUV)
-    H = directed_edges(FUV)
-    face = np.tile(np.arange(m, dtype=np.int64), 3)
-    keep = H[:, 0] != H[:, 1]  # repeated corners of degenerate faces are no edge
-    H, face = H[keep], face[keep]
-    lo, hi = H.min(axis=1), H.max(axis=1)
-    n = int(FUV.max()) + 1 if m else 1
-    order = np.argsort(lo * n + hi, kind="stable")
-    key = (lo * n + hi)[order]
-    same = np.flatnonzero(key[1:] == key[:-1])
-    a, b = order[same], order[same + 1]
-    fa, fb = face[a], face[b]
-    consistent = H[a, 0] == H[b, 1]
-    other = fa != fb  # a degenerate face can use one edge twice
-    return fa[other], fb[other], consistent[other]
-
-
-def _face_graph(m, fa, fb):
-    W = sp.coo_matrix((np.ones(len(fa)), (fa, fb)), shape=(m, m))
-    return (W + W.T).tocsr()
+from .distortion import finite_or_none, segments_intersect, distortion_metrics
 
 
 def _labels_by_lowest_face(labels):
@@ -73,8 +40,8 @@ def chart_labels(FUV):
         (so face 0 is in chart 0), hence deterministic.
     """
     FUV = np.asarray(FUV, dtype=np.int64)
-    fa, fb, _ = _uv_edge_pairs(FUV)
-    _, labels = connected_components(_face_graph(len(FUV), fa, fb), directed=False)
+    fa, fb, _ = face_adjacency(FUV)
+    _, labels = connected_components(face_graph(len(FUV), fa, fb), directed=False)
     return _labels_by_lowest_face(labels)
 
 
@@ -90,7 +57,7 @@ def _chart_parity(m, labels, fa, fb, consistent):
     nc = int(labels.max()) + 1 if m else 0
     _, roots = np.unique(labels, return_index=True)
     r = np.full(len(roots), m)
-    G = _face_graph(m + 1, np.concatenate([fa, r]), np.concatenate([fb, roots]))
+    G = face_graph(m + 1, np.concatenate([fa, r]), np.concatenate([fb, roots]))
     _, pred = breadth_first_order(G, m, directed=False, return_predecessors=True)
     # parity of each tree edge (pred[v], v), looked up among the face pairs
     lo, hi = np.minimum(fa, fb), np.maximum(fa, fb)
@@ -172,19 +139,19 @@ def _charts_with_self_overlap(UV, FUV, labels, nc):
     i, j = pairs[:, 0], pairs[:, 1]
     share = (E[i, 0] == E[j, 0]) | (E[i, 0] == E[j, 1]) | (E[i, 1] == E[j, 0]) | (E[i, 1] == E[j, 1])
     i, j = i[~share], j[~share]
-    hit = _segments_intersect(P[i], Q[i], P[j], Q[j])
+    hit = segments_intersect(P[i], Q[i], P[j], Q[j])
     return int(len(np.unique(c[i[hit]])))
 
 
 def _orientation(V, F, UV, FUV, degenerate_tol):
     """Charts, chart-relative signed UV areas and flips (see `atlas_metrics`), on a unit-size copy."""
     m = len(F)
-    fa, fb, consistent = _uv_edge_pairs(FUV)
-    _, labels = connected_components(_face_graph(m, fa, fb), directed=False)
+    fa, fb, consistent = face_adjacency(FUV)
+    _, labels = connected_components(face_graph(m, fa, fb), directed=False)
     labels = _labels_by_lowest_face(labels)
     p, nc, nonorientable = _chart_parity(m, labels, fa, fb, consistent)
 
-    Vu, extent = _unit(V)
+    Vu, extent = unit_box(V)
     a3 = doublearea(Vu, F) / 2
     agree = np.bincount(labels, weights=a3 * (p > 0), minlength=nc)
     ref = np.where(agree >= np.bincount(labels, weights=a3, minlength=nc) - agree, 1, -1)
@@ -272,7 +239,7 @@ def atlas_metrics(V, F, UV, FUV=None, degenerate_tol=1e-12):
     seam_unit = float(np.linalg.norm(Vu[E[seam, 0]] - Vu[E[seam, 1]], axis=1).sum())
     area = float(a3.sum())
     with np.errstate(over="ignore"):
-        seam_len = _num(seam_unit * extent)
+        seam_len = finite_or_none(seam_unit * extent)
     used = UV[FUV.ravel()]
     # faces of zero 3D area carry no texture: a chart made only of them is not counted
     real = a3 > degenerate_tol * a3.max(initial=0.0)
@@ -287,3 +254,32 @@ def atlas_metrics(V, F, UV, FUV=None, degenerate_tol=1e-12):
         charts_with_self_overlap=_charts_with_self_overlap(UV, FUV, labels, nc),
     )
     return out
+
+
+def atlas_measures(V, F, UV, FUV, resolution, padding):
+    """`atlas_metrics`, the pixel report over faces of positive 3D area, and the chart of each face.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+    UV : (k, 2) float64
+    FUV : (m, 3) int64
+    resolution, padding : int
+        Pixel grid of `uvtool.raster.coverage.atlas_pixel_report`.
+
+    Returns
+    -------
+    metrics : dict
+    pixel : dict
+        ``overlapping_pixels``, ``utilization``.
+    labels : (m,) int64
+    """
+    from ..raster.coverage import atlas_pixel_report
+
+    metrics = atlas_metrics(V, F, UV, FUV)
+    a = doublearea(unit_box(np.asarray(V, dtype=np.float64))[0], F)  # unit copy: any coordinate range
+    good = a > 1e-12 * max(a.max(initial=0.0), 1e-300)
+    labels = chart_labels(FUV)
+    pixel = atlas_pixel_report(UV, FUV[good], labels[good], resolution, padding)
+    return metrics, pixel, labels

@@ -29,7 +29,7 @@ def deformation_metrics(V_rest, V, F):
     dl = np.abs(L[ok] - L0[ok]) / L0[ok]
     dt = np.degrees(np.abs((T - T0 + np.pi) % (2 * np.pi) - np.pi))
     okA = A0 > 0
-    from ..morph.common import signed_volume
+    from ..geometry.measures import signed_volume
 
     v0 = signed_volume(V_rest, F)
     return {

@@ -9,7 +9,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..geometry import local_gradients, singular_values_2x2
-from ..operators.geometry import doublearea, signed_doublearea_2d
+from ..geometry.measures import doublearea, signed_doublearea_2d, unit_box
 from ..topology import boundary_edges
 
 
@@ -39,7 +39,7 @@ def face_singular_values(V, F, UV, FUV=None):
     return s1, s2, area
 
 
-def _segments_intersect(p1, p2, q1, q2):
+def segments_intersect(p1, p2, q1, q2):
     """Proper or touching intersection test of segment pairs, vectorized."""
 
     def orient(a, b, c):
@@ -84,7 +84,7 @@ def boundary_self_intersections(UV, FUV, weld=True):
     i, j = pairs[:, 0], pairs[:, 1]
     share = (E[i, 0] == E[j, 0]) | (E[i, 0] == E[j, 1]) | (E[i, 1] == E[j, 0]) | (E[i, 1] == E[j, 1])
     i, j = i[~share], j[~share]
-    return int(np.sum(_segments_intersect(P[i], Q[i], P[j], Q[j])))
+    return int(np.sum(segments_intersect(P[i], Q[i], P[j], Q[j])))
 
 
 def _sq(x):
@@ -92,26 +92,14 @@ def _sq(x):
         return float(np.float64(x) ** 2)
 
 
-def _unit(X):
-    """Centred copy of X scaled to unit bounding-box extent, and that extent (1 if degenerate)."""
-    if len(X) == 0:
-        return X, 1.0
-    lo, hi = X.min(axis=0), X.max(axis=0)
-    with np.errstate(over="ignore", invalid="ignore"):
-        e = float(np.max(hi - lo))
-    if not (np.isfinite(e) and e > 0):
-        return X, 1.0
-    return (X - (0.5 * lo + 0.5 * hi)) / e, e
-
-
-def _num(x):
+def finite_or_none(x):
     """JSON-safe float: None for infinity/NaN (documented as 'unbounded')."""
     x = float(x)
     return x if np.isfinite(x) else None
 
 
 def distortion_metrics(V, F, UV, FUV=None, degenerate_tol=1e-12):
-    """All issue-2 metrics of a UV map, as a JSON-ready dict.
+    """The distortion metrics of a UV map, as a JSON-ready dict.
 
     Faces with zero 3D area are skipped (counted as ``degenerate_3d``). A face of
     positive 3D area whose UV image has (near) zero area is ``degenerate_uv``
@@ -136,8 +124,8 @@ def distortion_metrics(V, F, UV, FUV=None, degenerate_tol=1e-12):
     FUV = F if FUV is None else np.asarray(FUV, dtype=np.int64)
     # measure on unit-size copies (robust to any coordinate range); only the raw
     # symmetric Dirichlet energy depends on the scales, and is rescaled below
-    V, eV = _unit(np.asarray(V, dtype=np.float64))
-    UV, eUV = _unit(np.asarray(UV, dtype=np.float64))
+    V, eV = unit_box(np.asarray(V, dtype=np.float64))
+    UV, eUV = unit_box(np.asarray(UV, dtype=np.float64))
     s1, s2, area = face_singular_values(V, F, UV, FUV)
     a3 = doublearea(V, F) / 2
     auv = signed_doublearea_2d(UV, FUV) / 2
@@ -155,7 +143,7 @@ def distortion_metrics(V, F, UV, FUV=None, degenerate_tol=1e-12):
         "degenerate_3d": int(deg3.sum()),
         "degenerate_uv": int(deguv.sum()),
         "boundary_self_intersections": boundary_self_intersections(UV, FUV),
-        "uv_area_ratio": _num(totuv / tot3 * _sq(eUV / eV)) if tot3 > 0 else None,
+        "uv_area_ratio": finite_or_none(totuv / tot3 * _sq(eUV / eV)) if tot3 > 0 else None,
     }
     if tot3 <= 0 or totuv <= 0:
         out.update(stretch_l2=None, stretch_linf=None, conformal_mean=None, conformal_max=None,
@@ -178,13 +166,13 @@ def distortion_metrics(V, F, UV, FUV=None, degenerate_tol=1e-12):
         sd_raw = np.sum(w * (r1 ** 2 + r2 ** 2 + r1 ** -2 + r2 ** -2))
     unbounded = bool(deguv.any())
     out.update(
-        stretch_l2=None if unbounded else _num(l2),
-        stretch_linf=None if unbounded else _num(linf),
-        conformal_mean=_num(np.sum(w * conf)),
-        conformal_max=_num(conf.max()),
-        area_distortion_mean=_num(np.sum(w * ad)),
-        area_distortion_max=_num(ad.max()),
-        symmetric_dirichlet=_num(sd),
-        symmetric_dirichlet_raw=_num(sd_raw),
+        stretch_l2=None if unbounded else finite_or_none(l2),
+        stretch_linf=None if unbounded else finite_or_none(linf),
+        conformal_mean=finite_or_none(np.sum(w * conf)),
+        conformal_max=finite_or_none(conf.max()),
+        area_distortion_mean=finite_or_none(np.sum(w * ad)),
+        area_distortion_max=finite_or_none(ad.max()),
+        symmetric_dirichlet=finite_or_none(sd),
+        symmetric_dirichlet_raw=finite_or_none(sd_raw),
     )
     return out

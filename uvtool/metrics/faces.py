@@ -1,4 +1,4 @@
-"""Per-face distortion values, the registry behind ``--color-by`` and the heatmaps.
+"""Per-face distortion values, the targets of the registry behind ``--color-by`` and the heatmaps.
 
 Each entry maps a mesh with UVs to one value per face, plus how to show it: a continuous
 value on a perceptual colour map with a default display range, or categories. The maps are
@@ -13,9 +13,10 @@ from typing import Callable
 
 import numpy as np
 
-from ..operators.geometry import doublearea, signed_doublearea_2d
+from ..geometry.measures import doublearea, signed_doublearea_2d, unit_box
 from .atlas import flipped_faces
-from .distortion import _unit, face_singular_values
+from .distortion import face_singular_values
+from .registry import FACE_METRICS
 
 
 @dataclass(frozen=True)
@@ -40,8 +41,8 @@ class FaceMetric:
 
 
 def _normalized_singular_values(V, F, UV, FUV):
-    V, _ = _unit(np.asarray(V, dtype=np.float64))
-    UV, _ = _unit(np.asarray(UV, dtype=np.float64))
+    V, _ = unit_box(np.asarray(V, dtype=np.float64))
+    UV, _ = unit_box(np.asarray(UV, dtype=np.float64))
     s1, s2, _ = face_singular_values(V, F, UV, FUV)
     a3 = doublearea(V, F) / 2
     auv = np.abs(signed_doublearea_2d(UV, FUV)) / 2
@@ -106,18 +107,16 @@ def _categories(v):
     return 0.0, float(np.nanmax(v)) if np.isfinite(v).any() else 0.0
 
 
-#: name -> FaceMetric; add a metric here and every image command offers it
-FACE_METRICS = {
-    "stretch": FaceMetric(stretch, "L2 stretch", "viridis", _upper(1.0)),
-    "area": FaceMetric(area, "log2 area scale", "vik", _symmetric),
-    "conformal": FaceMetric(conformal, "conformal s1/s2", "viridis", _upper(1.0)),
-    "flips": FaceMetric(flips, "flipped", None, lambda v: (0.0, 1.0)),
-    "chart": FaceMetric(chart, "chart", None, _categories),
-}
+# the registry entries' targets (`uvtool.metrics.registry.FACE_METRICS`)
+STRETCH = FaceMetric(stretch, "L2 stretch", "viridis", _upper(1.0))
+AREA = FaceMetric(area, "log2 area scale", "vik", _symmetric)
+CONFORMAL = FaceMetric(conformal, "conformal s1/s2", "viridis", _upper(1.0))
+FLIPS = FaceMetric(flips, "flipped", None, lambda v: (0.0, 1.0))
+CHART = FaceMetric(chart, "chart", None, _categories)
 
 
 def face_values(name, V, F, UV, FUV=None):
-    """Per-face values of the metric `name` (a key of `FACE_METRICS`).
+    """Per-face values of the metric `name` (a key of `uvtool.metrics.registry.FACE_METRICS`).
 
     Returns
     -------
@@ -125,4 +124,4 @@ def face_values(name, V, F, UV, FUV=None):
     """
     F = np.asarray(F, dtype=np.int64)
     FUV = F if FUV is None else np.asarray(FUV, dtype=np.int64)
-    return FACE_METRICS[name].compute(np.asarray(V, dtype=np.float64), F, np.asarray(UV, dtype=np.float64), FUV)
+    return FACE_METRICS[name].load().compute(np.asarray(V, dtype=np.float64), F, np.asarray(UV, dtype=np.float64), FUV)

@@ -97,18 +97,3 @@ def frame_times(frames, K):
         raise InputError("--frames must be at least 1")
     return np.linspace(0.0, K - 1.0, frames) if frames > 1 else np.zeros(1)
 
-
-def signed_volume(V, F):
-    """Enclosed volume (divergence theorem; exact for closed meshes, consistent winding)."""
-    V = np.asarray(V, dtype=np.float64)
-    F = np.asarray(F, dtype=np.int64)
-    c = V[F].reshape(-1, 3).mean(axis=0) if len(F) else np.zeros(3)
-    a, b, d = V[F[:, 0]] - c, V[F[:, 1]] - c, V[F[:, 2]] - c
-    return float(np.einsum("ij,ij->i", a, np.cross(b, d)).sum() / 6.0)
-
-
-def surface_area(V, F):
-    """Total area."""
-    from ..operators.geometry import doublearea
-
-    return float(0.5 * doublearea(np.asarray(V, dtype=np.float64), np.asarray(F, dtype=np.int64)).sum())

@@ -31,12 +31,13 @@ from ..errors import ProcessingError
 from ..geometry.rotations import consistent_branches, polar, rotation_exp, rotation_log
 from ..operators.gradient import gradient
 from ..solvers import FixedSolver
+from ..topology.adjacency import face_adjacency, face_graph
 
 
 class LinearMorph:
     """Linear blending of vertex positions."""
 
-    def __init__(self, keys, F, **options):
+    def __init__(self, keys, F):
         self.X = np.stack([np.asarray(V, dtype=np.float64) for V in keys])
 
     def frame(self, w):
@@ -53,23 +54,10 @@ def _face_frames(V, F):
     return np.stack([e1, e2, n], axis=2), nn[:, 0]
 
 
-def _face_adjacency(F):
-    """Faces sharing an edge, as a symmetric sparse (m, m) matrix."""
-    m = len(F)
-    a = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
-    key = np.minimum(a[:, 0], a[:, 1]) * (int(F.max()) + 1) + np.maximum(a[:, 0], a[:, 1])
-    face = np.tile(np.arange(m), 3)
-    order = np.argsort(key, kind="stable")
-    key, face = key[order], face[order]
-    same = np.flatnonzero(key[1:] == key[:-1])
-    A = sp.coo_matrix((np.ones(len(same)), (face[same], face[same + 1])), shape=(m, m))
-    return (A + A.T).tocsr()
-
-
 class PoissonMorph:
     """Per-triangle interpolation of rotations and stretches, Poisson reconstruction."""
 
-    def __init__(self, keys, F, **options):
+    def __init__(self, keys, F):
         X = [np.asarray(V, dtype=np.float64) for V in keys]
         F = np.asarray(F, dtype=np.int64)
         self.F, self.n = F, len(X[0])
@@ -77,7 +65,7 @@ class PoissonMorph:
         good = dbl > 1e-14 * max(dbl.max(initial=0.0), 1e-300)
         W0inv = np.tile(np.eye(3), (len(F), 1, 1))
         W0inv[good] = np.linalg.inv(W0[good])
-        adj = _face_adjacency(F)
+        adj = face_graph(len(F), *face_adjacency(F)[:2])
         self.logR, self.S = [], []
         prev = None
         for Xk in X:
@@ -110,9 +98,9 @@ class PoissonMorph:
         starts = np.r_[True, comp[order][1:] != comp[order][:-1]] if len(order) else np.zeros(0, dtype=bool)
         self.pins = np.unique(np.r_[order[starts], np.flatnonzero(~used)]).astype(np.int64)
         try:
-            # factored once, solved every frame with 3 columns: cholespy's one-pass
-            # multi-column CHOLMOD solve (see `Arap` in uvtool/deform/methods.py)
-            self.solver = FixedSolver(L, self.pins, backend="cholespy")
+            # factored once, solved every frame with 3 columns (SPDSolver picks a backend
+            # with one-pass multi-column solves where installed; see `Arap` in uvtool/deform/methods.py)
+            self.solver = FixedSolver(L, self.pins, columns=3)
         except Exception as exc:  # degenerate geometry
             raise ProcessingError(f"the Poisson system could not be factored: {exc}") from None
         # area-weighted centroid of each piece in each key
@@ -167,7 +155,7 @@ def _rigid_align(X, Y, w):
 class ShellMorph:
     """Blended lengths, dihedral angles and areas; discrete shell energy minimized by Gauss-Newton."""
 
-    def __init__(self, keys, F, lam=1.0, iterations=50, tol=1e-6, **options):
+    def __init__(self, keys, F, lam=1.0, iterations=50, tol=1e-6):
         self.poisson = PoissonMorph(keys, F)
         F = np.asarray(F, dtype=np.int64)
         self.F = F

@@ -1,13 +1,16 @@
-"""The registry of shape interpolation methods: add a method here and `uvtool morph` offers it."""
+"""The registry of shape interpolation methods: add an entry here and `uvtool morph` offers it.
 
-from .methods import LinearMorph, PoissonMorph, ShellMorph
+Targets are classes with ``__init__(keys, F, **options)`` and ``frame(w) -> (V, info)``.
+"""
 
-#: name -> class with ``__init__(keys, F, **options)`` and ``frame(w) -> (V, info)``
-MORPH_METHODS = {
-    "linear": LinearMorph,
-    "poisson": PoissonMorph,
-    "shells": ShellMorph,
-}
+from ..registry import Entry, Registry
 
-#: the default of `uvtool morph`
-DEFAULT_METHOD = "poisson"
+_M = "uvtool.morph.methods:"
+MORPH_METHODS = Registry("morph method", [
+    Entry("linear", _M + "LinearMorph", "vertex blending (shape keys)"),
+    Entry("poisson", _M + "PoissonMorph",
+          "per-triangle rotations and stretches, Poisson reconstruction (Xu et al. 2005)"),
+    Entry("shells", _M + "ShellMorph",
+          "blended lengths, dihedral angles and areas under the discrete shell energy (Winkler et al. 2010)",
+          ("lam", "iterations")),
+], default="poisson")

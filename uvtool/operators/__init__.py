@@ -5,14 +5,12 @@ Conventions (the notes' conventions): the cotangent stiffness matrix ``S`` is
 pointwise Laplace-Beltrami operator is ``-M^-1 S``.
 """
 
-from .geometry import face_areas, face_normals, face_frames, doublearea, edge_lengths
 from .cotangent import cotangent_weights, cotangent_stiffness
 from .mass import mass_matrix, face_mass_matrix
 from .gradient import gradient, divergence
 from .uniform import uniform_laplacian
 
 __all__ = [
-    "face_areas", "face_normals", "face_frames", "doublearea", "edge_lengths",
     "cotangent_weights", "cotangent_stiffness", "mass_matrix", "face_mass_matrix",
     "gradient", "divergence", "uniform_laplacian",
 ]

@@ -3,7 +3,7 @@
 import numpy as np
 import scipy.sparse as sp
 
-from .geometry import doublearea
+from ..geometry.measures import doublearea
 
 
 def mass_matrix(V, F, kind="lumped", n=None):

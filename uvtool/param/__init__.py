@@ -1,9 +1,9 @@
 """Parameterization (flattening) of disk-topology meshes.
 
-Every method is a module with a function ``f(V, F, **options) -> UV`` and one
-entry in `METHODS` (see `registry`); the CLI lists the registry.
+Every method is a module with a function ``f(V, F, **options) -> UV`` and one entry in
+`registry.METHODS`; the CLI's ``--method`` choices are read from it.
 """
 
-from .registry import METHODS, Method, get_method
+from .registry import METHODS, get_method
 
-__all__ = ["METHODS", "Method", "get_method"]
+__all__ = ["METHODS", "get_method"]

@@ -9,11 +9,6 @@ from ..solvers import FixedSolver
 from .lscm import lscm
 
 
-def arap_energy(J, R, A):
-    """``sum_f A_f |J_f - R_f|_F^2``."""
-    return float(np.sum(A * np.sum((J - R) ** 2, axis=(1, 2))))
-
-
 def arap(V, F, iterations=100, tol=1e-6, init=None, info=None):
     """ARAP parameterization by local/global iteration.
 

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from ..operators.geometry import signed_doublearea_2d
+from ..geometry.measures import signed_doublearea_2d
 
 
 def orient_positive(UV, F):

@@ -3,7 +3,7 @@
 import numpy as np
 import scipy.sparse as sp
 
-from ..operators import edge_lengths
+from ..geometry.measures import edge_lengths
 from .common import fixed_boundary_map
 
 

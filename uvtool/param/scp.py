@@ -4,7 +4,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import ProcessingError
-from ..operators.geometry import signed_doublearea_2d
+from ..geometry.measures import signed_doublearea_2d
 from ..solvers import SPDSolver
 from ..topology import boundary_loops
 from .conformal import conformal_energy_matrix

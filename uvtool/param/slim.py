@@ -9,7 +9,7 @@ import scipy.sparse as sp
 
 from ..geometry import jacobians, local_gradients, svd_2x2
 from ..geometry.jacobian import gram
-from ..operators.geometry import signed_doublearea_2d
+from ..geometry.measures import signed_doublearea_2d
 from ..solvers import SPDSolver, TripletPattern
 from .tutte import tutte
 
@@ -138,8 +138,7 @@ class _BlockPCG:
     Preconditioned by the mean of the proxy's u-u and v-v blocks, factored
     exactly once per iteration and applied to u and v alike: one n x n
     factorization instead of a coupled 2n x 2n one (which fills in several times
-    more) or two n x n ones (measured: 0.23-0.50 of libigl's time to its 10-iteration
-    energy, against 0.38-0.60 with separate u-u and v-v factors). Started from zero,
+    more) or two n x n ones (slower to the same energy: docs/benchmarks.md). Started from zero,
     every CG iterate is a descent direction of the energy (the quadratic model
     decreases monotonically).
     """

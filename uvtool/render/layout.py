@@ -8,12 +8,12 @@ edges), flipped faces in `FLIP_COLOR` and pixels that two charts cover in `OVERL
 
 import numpy as np
 
-from ..atlas.raster import center_coverage
+from ..raster.coverage import center_coverage
 from ..errors import InputError
 from ..metrics.atlas import flipped_faces
 from .colors import CHECKER_DARK, CHECKER_LIGHT, FLIP_COLOR, OVERLAP_COLOR
 from .draw import downsample, segment_mask
-from .raster import rasterize
+from ..raster.zbuffer import rasterize
 from .scene import face_colors, key_strip
 
 #: outside every face
@@ -52,6 +52,16 @@ def checker_texture(size=1024, squares=16, lines=False):
         grid = ev[:, None] | eu[None, :]
         img[grid] = 0.6 * img[grid] + 0.4 * 0.59
     return img
+
+
+def checker_image(size=1024, squares=16):
+    """`checker_texture` with lines, as a uint8 RGB image (the texture of GLB outputs).
+
+    Returns
+    -------
+    (size, size, 3) uint8
+    """
+    return np.ascontiguousarray(np.rint(checker_texture(size, squares, lines=True) * 255).astype(np.uint8))
 
 
 def _uv_edges(FUV):

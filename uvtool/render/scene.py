@@ -12,13 +12,13 @@ import numpy as np
 
 from ..errors import InputError
 from ..metrics.atlas import flipped_faces
-from ..metrics.faces import FACE_METRICS
-from ..operators.geometry import face_normals
+from ..metrics.registry import FACE_METRICS
+from ..geometry.measures import face_normals
 from .camera import GRID_VIEWS, frame, parse_view
 from .colors import (CHECKER_DARK, CHECKER_LIGHT, FLIP_COLOR, NAN_COLOR, OK_COLOR,
                      apply_colormap, categorical_colors)
 from .draw import colorbar, downsample, draw_text, legend, tile
-from .raster import edge_setup, interpolate, rasterize
+from ..raster.zbuffer import edge_setup, interpolate, rasterize
 
 
 def vertex_normals(V, F):
@@ -73,9 +73,7 @@ def face_colors(metric, V, F, UV, FUV, value_range=None, orientation=None):
         ``kind`` ("bar" or "legend"), and ``lo``, ``hi``, ``colormap``, ``label``,
         ``clipped_low``, ``clipped_high`` (bar) or ``entries`` (legend), ``flipped`` (count).
     """
-    if metric not in FACE_METRICS:
-        raise InputError(f"unknown metric {metric!r} (use one of {', '.join(FACE_METRICS)})")
-    spec = FACE_METRICS[metric]
+    spec = FACE_METRICS[metric].load()
     F = np.asarray(F, dtype=np.int64)
     FUV = F if FUV is None else np.asarray(FUV, dtype=np.int64)
     flipped, labels = flipped_faces(V, F, UV, FUV) if orientation is None else orientation

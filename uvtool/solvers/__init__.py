@@ -1,6 +1,9 @@
-"""Sparse linear solvers: factor once, solve many; constraints by elimination, penalty or KKT."""
+"""Sparse linear solvers: factor once, solve many; constraints by elimination or penalty."""
 
-from .cholesky import SPDSolver, LUSolver, TripletPattern
-from .constrained import FixedSolver, solve_fixed, soft_constraint_system, KKTSolver
+from .backends import CholeskyBackend, Cholespy, CvxoptCholmod, QDLDL, RealEmbedding, SuperLU, choose_backend
+from .cholesky import LUSolver, SPDSolver
+from .pattern import TripletPattern
+from .constrained import FixedSolver, soft_constraint_system
 
-__all__ = ["SPDSolver", "LUSolver", "TripletPattern", "FixedSolver", "solve_fixed", "soft_constraint_system", "KKTSolver"]
+__all__ = ["SPDSolver", "LUSolver", "TripletPattern", "FixedSolver", "soft_constraint_system",
+           "CholeskyBackend", "CvxoptCholmod", "Cholespy", "QDLDL", "SuperLU", "RealEmbedding", "choose_backend"]

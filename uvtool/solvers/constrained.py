@@ -1,18 +1,16 @@
-"""Quadratic minimization under linear constraints (the notes' three forms).
+"""Quadratic minimization under linear constraints.
 
 Minimize ``E(x) = 1/2 x^T Q x + x^T c`` subject to constraints, with
 
 * hard constraints by elimination: ``x[known] = values`` (`FixedSolver`);
 * soft constraints: ``E(x) + w/2 |A x - a|^2``, i.e. ``(Q + w A^T A) x = w A^T a - c``
-  (`soft_constraint_system`);
-* the Lagrange-multiplier (KKT) form for general equality constraints ``A x = a``:
-  ``[[Q, A^T], [A, 0]] [x; mu] = [-c; a]`` (`KKTSolver`).
+  (`soft_constraint_system`).
 """
 
 import numpy as np
 import scipy.sparse as sp
 
-from .cholesky import SPDSolver, LUSolver
+from .cholesky import LUSolver, SPDSolver
 
 
 class FixedSolver:
@@ -30,11 +28,14 @@ class FixedSolver:
         Indices of the fixed unknowns.
     spd : bool
         Whether ``Q_uu`` is symmetric positive definite.
-    backend : {"auto", "cholmod", "cholespy", "ldl"}
-        `SPDSolver`'s backend for ``Q_uu``.
+    columns : int
+        How many right-hand-side columns a typical `solve` has (`SPDSolver` picks
+        its backend from it).
+    backend : `uvtool.solvers.backends.CholeskyBackend` subclass, optional
+        Override of `SPDSolver`'s choice (tests, benchmarks).
     """
 
-    def __init__(self, Q, known, spd=True, backend="auto"):
+    def __init__(self, Q, known, spd=True, columns=1, backend=None):
         Q = sp.csr_matrix(Q)
         n = Q.shape[0]
         self.n = n
@@ -48,10 +49,10 @@ class FixedSolver:
         # every unknown may be fixed (a disk with no interior vertex): nothing to factor
         self.factor = None
         if len(self.unknown):
-            self.factor = SPDSolver(self.Q_uu, backend=backend) if spd else LUSolver(self.Q_uu)
+            self.factor = SPDSolver(self.Q_uu, columns=columns, backend=backend) if spd else LUSolver(self.Q_uu)
 
     @classmethod
-    def from_triplets(cls, n, rows, cols, vals, known, half=False):
+    def from_triplets(cls, n, rows, cols, vals, known, half=False, columns=1, backend=None):
         """SPD `FixedSolver` built straight from COO triplets of a symmetric (Hermitian) Q.
 
         Assembles only the upper triangle of the free block (handed to the
@@ -68,6 +69,8 @@ class FixedSolver:
             ``Q_ij = v`` and ``Q_ji = conj(v)`` (half the triplets to assemble), diagonal
             ones once.
         known : (k,) int
+        columns, backend
+            As for the constructor.
         """
         self = cls.__new__(cls)
         self.n = n
@@ -96,7 +99,7 @@ class FixedSolver:
             ur, uc, kr, kc = lr[uu], lc[uu], lr[uk], -1 - lc[uk]
             uu_vals, uk_vals = vals[uu], vals[uk]
         self.Q_uk = sp.csr_matrix((uk_vals, (kr, kc)), shape=(nu, nk))
-        self.factor = SPDSolver.from_triplets(nu, ur, uc, uu_vals) if nu else None
+        self.factor = SPDSolver.from_triplets(nu, ur, uc, uu_vals, columns=columns, backend=backend) if nu else None
         return self
 
     def solve(self, values, c=None):
@@ -112,11 +115,6 @@ class FixedSolver:
         return x
 
 
-def solve_fixed(Q, known, values, c=None, spd=True):
-    """One-shot `FixedSolver`: returns the constrained minimizer x."""
-    return FixedSolver(Q, known, spd=spd).solve(values, c)
-
-
 def soft_constraint_system(Q, A, a, weight, c=None):
     """Matrix and right-hand side of the soft-constrained problem.
 
@@ -129,24 +127,3 @@ def soft_constraint_system(Q, A, a, weight, c=None):
     if c is not None:
         rhs = rhs - c
     return H, rhs
-
-
-class KKTSolver:
-    """Lagrange-multiplier form of min 1/2 x^T Q x + x^T c s.t. A x = a.
-
-    The saddle-point matrix is symmetric indefinite, so it is factored with LU once.
-    """
-
-    def __init__(self, Q, A):
-        Q = sp.csr_matrix(Q)
-        A = sp.csr_matrix(A)
-        self.n, self.k = Q.shape[0], A.shape[0]
-        K = sp.bmat([[Q, A.T], [A, None]], format="csc")
-        self.factor = LUSolver(K)
-
-    def solve(self, a, c=None):
-        """Returns (x, multipliers)."""
-        a = np.asarray(a, dtype=np.float64)
-        top = np.zeros((self.n,) + a.shape[1:]) if c is None else -np.asarray(c, dtype=np.float64)
-        sol = self.factor.solve(np.concatenate([top, a], axis=0))
-        return sol[: self.n], sol[self.n:]

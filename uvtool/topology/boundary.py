@@ -7,8 +7,8 @@ from .edges import boundary_edges
 
 
 #: from this many boundary edges on (and for at most `SEARCH_MAX_LOOPS` loops), loops are
-#: ordered by scipy's compiled depth-first search instead of a Python pointer walk
-#: (~0.25 us a step): hilbert.obj's 4,618-vertex boundary 1.2 -> 0.5 ms.
+#: ordered by scipy's compiled depth-first search instead of a Python pointer walk (faster on
+#: long loops, slower on short ones).
 LONG_BOUNDARY = 2000
 SEARCH_MAX_LOOPS = 32
 
@@ -45,7 +45,7 @@ def loops_from_edges(B):
     if np.any(src[1:] == src[:-1]):
         _, counts = np.unique(src, return_counts=True)
         raise ValueError(f"{int(np.sum(counts > 1))} boundary vertices are pinch points")
-    loops = _ordered_by_search(src, B[:, 1]) if len(src) >= LONG_BOUNDARY else None
+    loops = ordered_by_search(src, B[:, 1]) if len(src) >= LONG_BOUNDARY else None
     if loops is None:
         loops = _walk(src, B[:, 1])
     loops.sort(key=lambda L: (-len(L), int(L[0])))
@@ -77,7 +77,7 @@ def _walk(src, dst):
     return loops
 
 
-def _ordered_by_search(src, dst):
+def ordered_by_search(src, dst):
     """The same loops by depth-first search of the boundary graph; None for many loops.
 
     ``src`` sorted and unique. Each vertex must be entered exactly once (every edge

@@ -1,10 +1,10 @@
 """Consistent face orientation."""
 
 import numpy as np
-import scipy.sparse as sp
 from scipy.sparse.csgraph import breadth_first_tree, connected_components, dijkstra
 
-from .edges import directed_edges, unique_edges
+from .adjacency import face_adjacency, face_graph
+from .edges import directed_edges
 
 
 def orient_faces(F):
@@ -29,23 +29,11 @@ def orient_faces(F):
         `F_out` is the best effort of the spanning-tree propagation.
     """
     m = len(F)
-    H = directed_edges(F)
-    _, he_edge = unique_edges(F)
-    face_of = np.tile(np.arange(m), 3)
-    order = np.argsort(he_edge, kind="stable")
-    e_sorted = he_edge[order]
-    # pairs of half-edges on the same undirected edge (manifold: at most two)
-    same = e_sorted[1:] == e_sorted[:-1]
-    a, b = order[:-1][same], order[1:][same]
-    fa, fb = face_of[a], face_of[b]
-    # consistent when the two half-edges run in opposite directions
-    consistent = H[a, 0] == H[b, 1]
+    fa, fb, consistent = face_adjacency(F)
     # On a BFS spanning tree, weight consistent edges 1 and inconsistent ones 1 + big:
     # the tree distance from the root then counts the inconsistent edges on the path.
     big = float(m + 1)
-    W = sp.coo_matrix((np.where(consistent, 1.0, 1.0 + big),
-                       (fa, fb)), shape=(m, m))
-    W = (W + W.T).tocsr()
+    W = face_graph(m, fa, fb, np.where(consistent, 1.0, 1.0 + big))
     flip = np.zeros(m, dtype=bool)
     ncomp, labels = connected_components(W, directed=False)
     _, roots = np.unique(labels, return_index=True)

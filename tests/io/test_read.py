@@ -1,0 +1,106 @@
+"""Reading meshes (`uvtool.io.read`): vertex order and count kept, bad files refused."""
+
+import numpy as np
+import pytest
+from conftest import ROOT, shared_mesh
+
+from uvtool import synthetic
+from uvtool.errors import InputError
+from uvtool.io import read_mesh
+
+
+def test_spot_keeps_its_positions(tmp_path):
+    m = read_mesh(shared_mesh("closed/spot.obj"))
+    assert m.V.shape == (11533, 3) and m.F.shape == (23062, 3)
+    # the first vertex as written in the file
+    with open(shared_mesh("closed/spot.obj")) as fh:
+        first = next(line for line in fh if line.startswith("v "))
+    assert np.array_equal(m.V[0], np.array(first.split()[1:4], dtype=float))
+
+
+@pytest.mark.parametrize("content, message", [
+    (b"", "file is empty"),
+    (b"v 0 0 0\nv 1 0 0\nv 0 1 0\n", "no faces"),
+    (b"v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n", "non-finite"),
+    (bytes(range(256)) * 8, "binary data"),
+])
+def test_bad_files_raise_input_error(tmp_path, content, message):
+    p = tmp_path / "bad.obj"
+    p.write_bytes(content)
+    with pytest.raises(InputError, match=message):
+        read_mesh(p)
+
+
+def test_missing_and_unknown_format(tmp_path):
+    with pytest.raises(InputError, match="not found"):
+        read_mesh(tmp_path / "nope.obj")
+    (tmp_path / "x.xyz").write_text("hello")
+    with pytest.raises(InputError, match="unknown mesh format"):
+        read_mesh(tmp_path / "x.xyz")
+
+
+def test_stl_is_welded_in_first_occurrence_order(tmp_path):
+    import trimesh
+
+    V, F = synthetic.planar_disk(rings=3)
+    p = tmp_path / "d.stl"
+    trimesh.Trimesh(V, F, process=False).export(p)
+    m = read_mesh(p)
+    assert len(m.V) == len(V) and m.notes[0]["repair"] == "welded_stl_vertices"
+    assert np.allclose(m.V[m.F], V[F], atol=1e-6)  # STL stores float32
+
+
+@pytest.mark.parametrize("ext", [".glb", ".off", ".ply", ".obj"])
+def test_other_formats_keep_vertex_order(tmp_path, ext):
+    import trimesh
+
+    V, F = synthetic.bumpy_disk(rings=4)
+    perm = np.random.default_rng(5).permutation(len(V))  # an order trimesh would not produce itself
+    inv = np.argsort(perm)
+    V2, F2 = V[perm], inv[F]
+    p = tmp_path / ("m" + ext)
+    trimesh.Trimesh(V2, F2, process=False).export(p)
+    m = read_mesh(p)
+    tol = 1e-6  # GLB stores float32, trimesh writes OBJ/OFF with 8-10 digits
+    assert m.F.shape == F2.shape and np.allclose(m.V, V2, atol=tol) and np.array_equal(m.F, F2)
+
+
+def test_multi_material_obj_keeps_vertex_list_and_uvs(tmp_path):
+    """trimesh splits OBJs per usemtl and duplicates shared vertices; our reader must not."""
+    V, F = synthetic.planar_disk(rings=3)
+    UV = V[:, :2] * 0.4 + 0.5
+    lines = ["mtllib m.mtl"] + [f"v {x!r} {y!r} {z!r}" for x, y, z in V.tolist()] + [f"vt {u!r} {v!r}" for u, v in UV.tolist()]
+    half = len(F) // 2
+    for name, block in (("a", F[:half]), ("b", F[half:])):
+        lines.append(f"usemtl {name}")
+        lines += ["f " + " ".join(f"{i + 1}/{i + 1}" for i in f) for f in block]
+    (tmp_path / "m.mtl").write_text("newmtl a\nKd 1 0 0\nnewmtl b\nKd 0 1 0\n")
+    p = tmp_path / "two.obj"
+    p.write_text("\n".join(lines) + "\n")
+    m = read_mesh(p, with_uv=True)
+    assert np.array_equal(m.V, V) and np.array_equal(m.F, F)
+    assert np.array_equal(m.UV, UV) and np.array_equal(m.FUV, F)
+
+
+def test_obj_line_continuation_and_polygons(tmp_path):
+    p = tmp_path / "q.obj"
+    p.write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 \\\n3 4\n")
+    m = read_mesh(p)
+    assert np.array_equal(m.F, [[0, 1, 2], [0, 2, 3]])
+
+
+def test_ply_atlas_uvs_read_back_per_corner_with_charts(tmp_path):
+    """A PLY atlas stores UVs per face corner (`texcoord`): reading it back gives the same
+    corner UVs as the OBJ and the same charts (corners of one vertex with one UV share it)."""
+    from uvtool.cli.main import main
+    from uvtool.metrics.atlas import chart_labels
+
+    src = ROOT / "sample_meshes" / "torus.obj"
+    obj, ply = tmp_path / "t.obj", tmp_path / "t.ply"
+    assert main(["unwrap", str(src), "-o", str(obj)]) == 0
+    assert main(["unwrap", str(src), "-o", str(ply)]) == 0
+    a, b = read_mesh(obj, with_uv=True), read_mesh(ply, with_uv=True)
+    assert np.array_equal(a.F, b.F)
+    assert np.allclose(a.UV[a.FUV], b.UV[b.FUV], atol=1e-6)  # float32 in the PLY
+    la, lb = chart_labels(a.FUV), chart_labels(b.FUV)
+    assert la.max() > 0 and np.array_equal(la, lb)

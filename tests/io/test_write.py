@@ -1,0 +1,49 @@
+"""Writing meshes and files atomically (`uvtool.io.write`, `uvtool.io.atomic`)."""
+
+import os
+
+import numpy as np
+import pytest
+
+from uvtool import synthetic
+from uvtool.io import read_mesh, write_json, write_obj, write_ply
+from uvtool.io.atomic import atomic_write
+
+
+def test_obj_roundtrip_is_exact_with_seams(tmp_path):
+    V = np.random.default_rng(0).random((4, 3)) * 1e3 + 1 / 3
+    F = np.array([[0, 1, 2], [0, 2, 3]])
+    UV = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.5]], dtype=float)
+    FUV = np.array([[0, 1, 2], [4, 2, 3]])  # vertex 0 has two UVs: a seam
+    p = tmp_path / "m.obj"
+    write_obj(p, V, F, UV, FUV)
+    m = read_mesh(p, with_uv=True)
+    assert np.array_equal(m.V, V) and np.array_equal(m.F, F)
+    assert np.allclose(m.UV[m.FUV], UV[FUV])
+
+
+def test_ply_roundtrip_per_vertex_and_per_corner(tmp_path):
+    import trimesh
+
+    V, F = synthetic.planar_disk(rings=3)
+    UV = V[:, :2] * 0.5 + 0.5
+    p = tmp_path / "a.ply"
+    write_ply(p, V, F, UV)
+    m = read_mesh(p, with_uv=True)
+    assert np.array_equal(m.V, V) and np.array_equal(m.F, F) and np.allclose(m.UV, UV)
+    FUV = np.arange(3 * len(F)).reshape(-1, 3)
+    write_ply(tmp_path / "b.ply", V, F, UV[F].reshape(-1, 2), FUV)
+    raw = trimesh.exchange.ply.load_ply(open(tmp_path / "b.ply", "rb"), prefer_color=None)
+    assert raw["vertices"].shape == V.shape
+
+
+def test_atomic_write_leaves_nothing_on_failure(tmp_path):
+    p = tmp_path / "out.json"
+    with pytest.raises(RuntimeError):
+        with atomic_write(p) as fh:
+            fh.write("partial")
+            raise RuntimeError("boom")
+    assert os.listdir(tmp_path) == []
+    with pytest.raises(ValueError):
+        write_json(p, {"x": float("nan")})
+    assert os.listdir(tmp_path) == []

@@ -1,0 +1,141 @@
+"""Pipelines: `uvtool batch` (globs, manifests, jobs, timeouts, make-style skipping)."""
+
+import json
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+
+import pytest
+from conftest import ROOT, SHARED_MESHES, run
+
+
+def _records(path):
+    lines = [json.loads(ln) for ln in pathlib.Path(path).read_text().splitlines()]
+    return lines[:-1], lines[-1]["summary"]
+
+
+def _tree(folder):
+    """Relative path -> bytes of every file below folder (reports excluded: they hold timings)."""
+    return {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file() and p.suffix != ".json"}
+
+
+def test_batch_over_samples_and_dirty_meshes_expected_failures(capfd, tmp_path):
+    dirty = SHARED_MESHES / "dirty"
+    if not dirty.is_dir():
+        pytest.skip("shared dirty meshes not available")
+    rep = tmp_path / "r.jsonl"
+    code, _, err = run(capfd, "batch", "unwrap", "-g", str(ROOT / "sample_meshes" / "*.obj"), "-g", str(dirty / "*"),
+                       "-o", str(tmp_path / "out" / "{stem}-uv.obj"), "-j", "2", "--report", rep, "--",
+                       "--resolution", "512")
+    recs, summ = _records(rep)
+    failed = {os.path.basename(r["inputs"][0]) for r in recs if r["status"] != "ok"}
+    # the only file with nothing to unwrap: its single face has zero area
+    assert failed == {"xatlas-zero_area_face.obj"}, failed
+    assert code == 1 and summ["failed"] == 1 and summ["ok"] == summ["jobs"] - 1
+    bad = next(r for r in recs if r["status"] == "failed")
+    assert bad["exit_code"] == 2 and "no usable faces" in bad["error"]
+    assert not (tmp_path / "out" / "xatlas-zero_area_face-uv.obj").exists()
+    # every success wrote its mesh and reported its guarantees
+    for r in recs:
+        if r["status"] == "ok":
+            assert os.path.exists(r["outputs"][0]) and r["report"]["guarantees"]["flipped"] == 0
+    # in input order, whatever the completion order
+    assert [r["index"] for r in recs] == list(range(len(recs)))
+
+
+def test_batch_outputs_identical_across_jobs_and_skipped_when_up_to_date(capfd, tmp_path):
+    outs = {}
+    for jobs in ("1", "2"):
+        out = tmp_path / f"j{jobs}"
+        code, _, err = run(capfd, "batch", "unwrap", "-g", str(ROOT / "sample_meshes" / "*.obj"),
+                           "-o", str(out / "{stem}.obj"), "-j", jobs, "--", "--resolution", "256",
+                           "--layout", str(out / "{stem}.png"))
+        assert code == 0, err
+        outs[jobs] = _tree(out)
+    assert outs["1"] == outs["2"] and len(outs["1"]) == 2 * len(list((ROOT / "sample_meshes").glob("*.obj")))
+    # a second run has nothing to do; touching an input redoes only that file; --force redoes all
+    rep = tmp_path / "again.jsonl"
+    assert run(capfd, "batch", "unwrap", "-g", str(ROOT / "sample_meshes" / "*.obj"), "-o",
+               str(tmp_path / "j2" / "{stem}.obj"), "-j", "2", "--report", rep, "--", "--resolution", "256",
+               "--layout", str(tmp_path / "j2" / "{stem}.png"))[0] == 0
+    _, summ = _records(rep)
+    assert summ["skipped"] == summ["jobs"] and summ["ok"] == 0
+    old = tmp_path / "j2" / "torus.obj"
+    os.utime(old, (1, 1))
+    assert run(capfd, "batch", "unwrap", "-g", str(ROOT / "sample_meshes" / "*.obj"), "-o",
+               str(tmp_path / "j2" / "{stem}.obj"), "--report", rep, "--", "--resolution", "256")[0] == 0
+    recs, summ = _records(rep)
+    assert summ["ok"] == 1 and [os.path.basename(r["inputs"][0]) for r in recs if r["status"] == "ok"] == ["torus.obj"]
+
+
+def test_batch_manifest_timeout_and_isolation(capfd, tmp_path, monkeypatch):
+    samples = ROOT / "sample_meshes"
+    manifest = tmp_path / "jobs.txt"
+    manifest.write_text(
+        "# input output args\n"
+        f"{samples / 'bar-straight.obj'} {tmp_path / 'twist.obj'} --handles {samples / 'bar-twist.json'} -m bilaplacian\n"
+        f'{{"input": "{samples / "bar-straight.obj"}", "output": "{tmp_path / "bad.obj"}", '
+        f'"args": ["--handles", "{tmp_path / "missing.json"}"]}}\n')
+    rep = tmp_path / "m.jsonl"
+    code, _, _ = run(capfd, "batch", "deform", "--manifest", manifest, "-j", "2", "--report", rep)
+    recs, summ = _records(rep)
+    assert code == 1 and [r["status"] for r in recs] == ["ok", "failed"]
+    assert "file not found" in recs[1]["error"] and (tmp_path / "twist.obj").exists()
+    # a hanging job is killed after --timeout, the others finish, nothing partial is left
+    monkeypatch.setenv("UVTOOL_XATLAS_WORKER_FAULT", "hang")
+    rep2 = tmp_path / "t.jsonl"
+    code, _, _ = run(capfd, "batch", "unwrap", "-g", str(samples / "planar-disk.obj"), "-o",
+                     str(tmp_path / "x-{stem}.obj"), "--timeout", "5", "--report", rep2, "--", "--method", "xatlas")
+    recs, summ = _records(rep2)
+    assert code == 1 and summ["timeout"] == 1 and not list(tmp_path.glob("x-*"))
+
+
+def test_batch_usage_errors(capfd, tmp_path):
+    code, _, err = run(capfd, "batch", "unwrap")
+    assert code == 2 and "--glob" in err
+    code, _, err = run(capfd, "batch", "unwrap", "-g", str(tmp_path / "*.nothing"), "-o", "x.obj")
+    assert code == 2 and "no file matches" in err
+    code, _, err = run(capfd, "batch", "unwrap", "-g", str(ROOT / "sample_meshes" / "*.obj"), "-o", "{nope}.obj")
+    assert code == 2 and "bad template" in err
+
+
+@pytest.mark.skipif(shutil.which("make") is None, reason="make not installed")
+def test_example_makefile_runs_in_parallel_and_is_incremental(tmp_path):
+    out = tmp_path / "out"
+    uvtool = tmp_path / "uvtool"
+    uvtool.write_text(f"#!/bin/sh\nexec {sys.executable} -m uvtool \"$@\"\n")
+    uvtool.chmod(0o755)
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    args = ["make", "-C", str(ROOT / "docs" / "examples"), "-j2", f"UVTOOL={uvtool}", f"OUT={out}"]
+    first = subprocess.run(args, capture_output=True, text=True, env=env, timeout=900)
+    assert first.returncode == 0, first.stderr[-2000:]
+    names = [p.stem for p in (ROOT / "sample_meshes").glob("*.obj")]
+    for n in names:
+        for suffix in ("-uv.obj", "-render.png", "-layout.png", "-uv.json"):
+            assert (out / f"{n}{suffix}").exists(), n + suffix
+    assert len(list((out / "bar-morph").glob("frame_*.obj"))) == 5 and (out / "bar-twist.obj").exists()
+    again = subprocess.run(args, capture_output=True, text=True, env=env, timeout=300)
+    assert again.returncode == 0 and "Nothing to be done" in again.stdout
+
+
+@pytest.mark.skipif(shutil.which("make") is None, reason="make not installed")
+def test_example_makefile_over_the_dirty_meshes_fails_only_where_expected(tmp_path):
+    dirty = SHARED_MESHES / "dirty"
+    if not dirty.is_dir():
+        pytest.skip("shared dirty meshes not available")
+    out = tmp_path / "out"
+    uvtool = tmp_path / "uvtool"
+    uvtool.write_text(f"#!/bin/sh\nexec {sys.executable} -m uvtool \"$@\"\n")
+    uvtool.chmod(0o755)
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    res = subprocess.run(["make", "-C", str(ROOT / "docs" / "examples"), "-k", "-j2", f"UVTOOL={uvtool}",
+                          f"OUT={out}", f"MESHES={dirty}", "unwrap"], capture_output=True, text=True, env=env,
+                         timeout=900)
+    names = sorted(p.stem for p in dirty.iterdir() if p.suffix in (".obj", ".off", ".ply", ".stl"))
+    made = sorted(p.name[:-len("-uv.obj")] for p in out.glob("*-uv.obj"))
+    assert res.returncode != 0 and sorted(set(names) - set(made)) == ["xatlas-zero_area_face"], res.stderr[-2000:]
+    assert "xatlas-zero_area_face.obj: no usable faces" in res.stderr
+    assert not list(out.glob(".*"))  # no temporary file left by the failed rule

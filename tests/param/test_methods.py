@@ -1,0 +1,70 @@
+"""Parameterization methods (`uvtool.param`): reproduction, conformality, flip-free maps."""
+
+import numpy as np
+import pytest
+
+from uvtool import synthetic
+from uvtool.metrics.distortion import distortion_metrics
+from uvtool.param import METHODS
+from uvtool.topology import boundary_loops
+
+
+def similarity_residual(X, Y):
+    """RMS residual of the best similarity (rotation, uniform scale, translation) taking X to Y."""
+    Xc, Yc = X - X.mean(0), Y - Y.mean(0)
+    # complex least squares: Y = a X + b with complex a
+    x = Xc[:, 0] + 1j * Xc[:, 1]
+    y = Yc[:, 0] + 1j * Yc[:, 1]
+    a = np.vdot(x, y) / np.vdot(x, x)
+    return np.sqrt(np.mean(np.abs(a * x - y) ** 2)) / np.sqrt(np.mean(np.abs(y) ** 2))
+
+
+@pytest.mark.parametrize("name", ["harmonic", "mean-value"])
+def test_planar_mesh_with_own_boundary_is_reproduced(name):
+    V, F = synthetic.planar_disk(rings=12, jitter=0.6)
+    loop = boundary_loops(F)[0]
+    UV = METHODS[name](V, F, boundary_uv=V[loop, :2], loop=loop)
+    assert np.abs(UV - V[:, :2]).max() < 1e-9
+
+
+def test_tutte_does_not_reproduce_a_planar_mesh():
+    V, F = synthetic.planar_disk(rings=12, jitter=0.6)
+    loop = boundary_loops(F)[0]
+    UV = METHODS["tutte"](V, F, boundary_uv=V[loop, :2], loop=loop)
+    assert np.abs(UV - V[:, :2]).max() > 1e-3
+
+
+@pytest.mark.parametrize("name", ["lscm", "dcp", "scp"])
+def test_conformal_methods_reproduce_planar_mesh_up_to_similarity(name):
+    V, F = synthetic.planar_disk(rings=10, jitter=0.6)
+    UV = METHODS[name](V, F)
+    assert similarity_residual(UV, V[:, :2]) < 1e-8
+
+
+def test_lscm_and_dcp_agree():
+    V, F = synthetic.bumpy_disk(rings=15)
+    a = METHODS["lscm"](V, F)
+    b = METHODS["dcp"](V, F)
+    assert np.abs(a - b).max() < 1e-8 * np.abs(a).max()
+
+
+@pytest.mark.parametrize("patch", ["cylinder", "cone"])
+@pytest.mark.parametrize("name", ["lscm", "arap", "slim", "scp", "dcp"])
+def test_developable_patch_unrolls_isometrically(patch, name):
+    V, F = synthetic.cylinder_patch(30, 15) if patch == "cylinder" else synthetic.cone_patch(30, 15)
+    UV = METHODS[name](V, F)
+    m = distortion_metrics(V, F, UV)
+    assert m["flipped"] == 0
+    assert abs(m["stretch_l2"] - 1) < 1e-3
+    if name in ("arap", "slim"):  # these are isometric, not just up to scale
+        assert abs(m["uv_area_ratio"] - 1) < 1e-3
+
+
+@pytest.mark.parametrize("name", sorted(METHODS))
+@pytest.mark.parametrize("boundary", ["circle", "square"])
+def test_every_method_gives_a_flip_free_map_of_a_bumpy_disk(name, boundary):
+    V, F = synthetic.bumpy_disk(rings=12, height=0.3)
+    opts = {"boundary": boundary} if "boundary" in METHODS[name].options else {}
+    UV = METHODS[name](V, F, **opts)
+    m = distortion_metrics(V, F, UV)
+    assert m["flipped"] == 0 and m["boundary_self_intersections"] == 0

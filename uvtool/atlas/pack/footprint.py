@@ -1,0 +1,372 @@
+"""Chart footprints: the charts prepared once, and their pixel masks dilated by the padding.
+
+Every chart is turned to its minimum-area bounding rectangle (rotating calipers over the
+convex hull; a single chart instead to the angle of smallest bounding square) and shifted
+to min 0 (`Charts`). At a trial scale ``s`` (pixels per 3D unit) a chart occupies a box of
+``W x H`` pixels, margins of ``r = ceil(padding / 2)`` on every side included
+(`Charts.dims`); its chart pixels start at ``r``. Two footprint forms, one per placement
+strategy, are made from the same pieces: the boundary segments split into pieces at most
+`_PIECE` long (zero-area triangles), plus the triangles rasterized in full (zero-area or
+clockwise ones, unused vertices as points, charts without boundary), all tested
+conservatively (`uvtool.raster.coverage`, grown by `_EPS`).
+
+- `Charts.footprints` (grid strategy, `uvtool.atlas.pack.grid`): on cells of ``g x g``
+  pixels, the cells the pieces touch and the cells whose centre has a nonzero winding
+  number of the boundary (a cell the boundary does not touch is wholly inside or
+  outside), dilated by ``ceil(r / g)`` cells: two disjoint footprints are more than
+  ``2r >= padding`` pixels apart. Kept as vertical and horizontal cell runs, ``(a, 3)``
+  int64 rows ``(i, j0, j1)`` and ``(b, 3)`` rows ``(j, i0, i1)``.
+- `Charts.profiles` (skyline strategy, `uvtool.atlas.pack.skyline`): per column the
+  lowest / highest and per row the leftmost / rightmost touched pixel, ``(W, 2)`` and
+  ``(H, 2)`` int64 (``+-BIG`` where empty), dilated by ``r``: for a chart whose
+  triangles are counter-clockwise every covered pixel lies, in its column and row,
+  between touched ones.
+
+Charts covering more than `TURN_AREA` of the atlas are also tried turned by the extra
+angles of `VARIANTS` (45 degrees); every form exists per variant ``v``.
+"""
+
+import math
+
+import numpy as np
+from scipy import ndimage
+from scipy.spatial import ConvexHull
+
+from ...errors import InputError
+from ...raster.coverage import sat_pixels
+
+#: grow of the footprint's pixel test, in pixels: absorbs the rounding of the final transform
+_EPS = 1e-6
+#: boundary segments are split into pieces at most this long (pixels or cells) before the
+#: pixel test
+_PIECE = 4.0
+#: sentinel for empty skyline profile entries
+BIG = 1 << 40
+#: extra footprint orientations (radians, on top of the 4 turns by 90 degrees) tried for
+#: charts covering more than TURN_AREA of the atlas: 8 orientations in all
+VARIANTS = (0.0, np.pi / 4)
+TURN_AREA = 1e-3
+
+
+def _validate(charts):
+    """Concatenate the charts: UV (N, 2), global faces (M, 3), offsets and chart ids."""
+    if len(charts) == 0:
+        raise InputError("pack_charts: no charts given")
+    UVs, Fs = [], []
+    for c, ch in enumerate(charts):
+        try:
+            UV, F = ch
+        except (TypeError, ValueError):
+            raise InputError(f"pack_charts: chart {c} is not a (UV, F) pair") from None
+        UV = np.asarray(UV, dtype=np.float64)
+        F = np.asarray(F, dtype=np.int64)
+        if UV.ndim != 2 or UV.shape[1] != 2 or not np.isfinite(UV).all():
+            raise InputError(f"pack_charts: chart {c}: UV must be a finite (k, 2) array")
+        F = F.reshape(-1, 3) if F.size else np.zeros((0, 3), dtype=np.int64)
+        if F.size and (F.min() < 0 or F.max() >= len(UV)):
+            raise InputError(f"pack_charts: chart {c}: face indices out of range")
+        UVs.append(UV)
+        Fs.append(F)
+    nv = np.array([len(u) for u in UVs], dtype=np.int64)
+    nf = np.array([len(f) for f in Fs], dtype=np.int64)
+    voff = np.r_[0, np.cumsum(nv)]
+    V = np.concatenate(UVs) if voff[-1] else np.zeros((0, 2))
+    F = np.concatenate([f + o for f, o in zip(Fs, voff[:-1])]) if nf.sum() else np.zeros((0, 3), np.int64)
+    vchart = np.repeat(np.arange(len(charts)), nv)
+    return V, F, voff, vchart, np.repeat(np.arange(len(charts)), nf)
+
+
+def _boundary_segments(F, n_vertices):
+    """Boundary chain of the faces: directed edges whose uses do not cancel.
+
+    Parameters
+    ----------
+    F : (m, 3) int64
+    n_vertices : int
+
+    Returns
+    -------
+    S : (s, 2) int64
+        Directed segments (each once): the 1-chain boundary of the sum of the oriented faces,
+        so the winding number of `S` around a point is (#ccw - #cw) faces covering it.
+    """
+    a = F.reshape(-1)
+    b = np.roll(F, -1, axis=1).reshape(-1)
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    key = lo * n_vertices + hi
+    order = np.argsort(key, kind="stable")
+    key = key[order]
+    sign = np.where(a < b, 1, -1)[order]
+    start = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+    net = np.add.reduceat(sign, start) if len(start) else np.zeros(0, np.int64)
+    k = start[net != 0]
+    net = net[net != 0]
+    u, v = lo[order][k], hi[order][k]
+    return np.where((net > 0)[:, None], np.stack([u, v], 1), np.stack([v, u], 1))
+
+
+def _rect_angle(P, square=False):
+    """Rotation angle turning the point set to its min-area (or min-square) bounding rectangle.
+
+    Parameters
+    ----------
+    P : (k, 2) float64
+    square : bool
+        Minimize the larger side of the bounding box instead of its area (single charts).
+
+    Returns
+    -------
+    float
+        Angle ``t``: the points rotated by ``t`` (counter-clockwise) have that box.
+    """
+    try:
+        H = P[ConvexHull(P).vertices]
+    except Exception:  # fewer than 3 points, or collinear / coincident ones
+        d = P - P[0]
+        far = d[np.argmax((d * d).sum(1))] if len(P) else np.zeros(2)
+        return -math.atan2(far[1], far[0]) if far.any() else 0.0
+    e = np.roll(H, -1, axis=0) - H
+    t = -np.arctan2(e[:, 1], e[:, 0])  # rotating calipers: one side along a hull edge
+    if square:  # the smallest square is not always at an edge angle: add a fine grid
+        t = np.r_[t, np.linspace(0, np.pi / 2, 361)]
+    best, best_t = np.inf, 0.0
+    for c0 in range(0, len(t), 512):  # (h, 512) projections at a time
+        tt = t[c0:c0 + 512]
+        cs, sn = np.cos(tt), np.sin(tt)
+        x = H[:, :1] * cs - H[:, 1:] * sn
+        y = H[:, :1] * sn + H[:, 1:] * cs
+        w = x.max(0) - x.min(0)
+        h = y.max(0) - y.min(0)
+        score = np.maximum(w, h) if square else w * h
+        k = int(np.argmin(score))
+        if score[k] < best * (1 - 1e-12):  # the first of near-ties (deterministic)
+            best, best_t = score[k], float(tt[k])
+    return best_t
+
+
+class Charts:
+    """Charts prepared once: rotated coordinates, boundary segments, extra triangles.
+
+    Parameters
+    ----------
+    charts : list of (UV_i (k_i, 2) float64, F_i (m_i, 3) int64)
+        As `uvtool.atlas.pack.pack_charts` takes them.
+
+    Attributes
+    ----------
+    n : int -- number of charts
+    V : (N, 2) float64 -- every vertex, charts concatenated; voff (n + 1,) int64 offsets,
+        vchart (N,) int64 chart of each vertex
+    seg : (s, 2) int64 -- boundary segments (vertex ids), seg_chart (s,)
+    tri : (t, 3) int64 -- triangles rasterized in full (zero-area or clockwise, unused
+        vertices as points, charts without boundary), tri_chart (t,)
+    area : (n,) float64 -- chart areas
+    angle : (n,) float64 -- rotation of each chart into its box
+    variants : list of (angle (n,), Q (N, 2), ext (n, 2)) -- per orientation variant
+        (`VARIANTS`): rotation of each chart, every vertex rotated and shifted to min 0,
+        extents of each rotated chart
+    """
+
+    def __init__(self, charts):
+        V, F, voff, vchart, fchart = _validate(charts)
+        n = len(charts)
+        self.n, self.voff = n, voff
+        d1 = V[F[:, 1]] - V[F[:, 0]]
+        d2 = V[F[:, 2]] - V[F[:, 0]]
+        area2 = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+        self.area = 0.5 * np.bincount(fchart, np.abs(area2), minlength=n)
+        seg = _boundary_segments(F, max(len(V), 1))
+        seg_chart = vchart[seg[:, 0]] if len(seg) else np.zeros(0, np.int64)
+        # faces rasterized in full: not counter-clockwise, or in a chart without boundary
+        no_bnd = np.bincount(seg_chart, minlength=n) == 0
+        extra = (area2 <= 0) | no_bnd[fchart]
+        used = np.zeros(len(V), dtype=bool)
+        used[F.reshape(-1)] = True
+        lone = np.flatnonzero(~used)
+        self.tri = np.concatenate([F[extra], np.repeat(lone[:, None], 3, axis=1)])
+        self.tri_chart = np.r_[fchart[extra], vchart[lone]]
+        keep = ~no_bnd[seg_chart]
+        self.seg, self.seg_chart = seg[keep], seg_chart[keep]
+        # rotate each chart to its bounding rectangle (hull of its referenced vertices)
+        self.angle = np.zeros(n)
+        for c in range(n):
+            P = V[voff[c]:voff[c + 1]]
+            if len(P) >= 2:
+                self.angle[c] = _rect_angle(P, square=(n == 1))
+        self.vchart = vchart
+        self.V = V
+        # large footprints are also tried turned by 45 degrees
+        self.variants = [self._turn(self.angle + a) for a in VARIANTS]
+
+    def _turn(self, angle):
+        """Rotate each chart by `angle` (n,); return (angle, Q shifted to min 0, extents)."""
+        n, voff, V, vchart = self.n, self.voff, self.V, self.vchart
+        cs, sn = np.cos(angle)[vchart], np.sin(angle)[vchart]
+        Q = np.stack([cs * V[:, 0] - sn * V[:, 1], sn * V[:, 0] + cs * V[:, 1]], axis=1)
+        nonempty = np.flatnonzero(np.diff(voff) > 0)
+        lo = np.zeros((n, 2))
+        hi = np.zeros((n, 2))
+        if len(nonempty):
+            lo[nonempty] = np.minimum.reduceat(Q, voff[nonempty], axis=0)
+            hi[nonempty] = np.maximum.reduceat(Q, voff[nonempty], axis=0)
+        return angle, Q - lo[vchart], hi - lo
+
+    def dims(self, s, r, v=0, g=1):
+        """Footprint width and height ``(W, H)`` in pixels, margins of `r` included, rounded
+        up to multiples of the cell size `g`."""
+        W = np.floor(self.variants[v][2] * s + r + 0.5 + _EPS) + r + 1
+        return (g * np.ceil(W / g)).astype(np.int64)
+
+    def _pieces(self, q, sel=None):
+        """Boundary pieces and full triangles of the charts `sel`, at coordinates `q` (N, 2).
+
+        Each boundary segment is split into pieces at most `_PIECE` long, as zero-area
+        triangles.
+
+        Returns
+        -------
+        X : (t, 3, 2) float64 -- triangles to rasterize conservatively
+        owner : (t,) int64 -- chart of each
+        A, B : (s, 2) float64 -- end points of the selected boundary segments
+        seg_chart : (s,) int64
+        """
+        ks = slice(None) if sel is None else sel[self.seg_chart]
+        kt = slice(None) if sel is None else sel[self.tri_chart]
+        seg, seg_chart = self.seg[ks], self.seg_chart[ks]
+        A, B = q[seg[:, 0]], q[seg[:, 1]]
+        npc = np.maximum(np.ceil(np.abs(B - A).max(axis=1, initial=0) / _PIECE), 1).astype(np.int64)
+        sid = np.repeat(np.arange(len(A)), npc)
+        k = np.arange(len(sid)) - np.repeat(np.cumsum(npc) - npc, npc)
+        D = B[sid] - A[sid]
+        P0 = A[sid] + D * (k / npc[sid])[:, None]
+        P1 = A[sid] + D * ((k + 1) / npc[sid])[:, None]
+        X = np.concatenate([np.stack([P0, P1, P1], axis=1), q[self.tri[kt]]])
+        owner = np.r_[seg_chart[sid], self.tri_chart[kt]]
+        return X, owner, A, B, seg_chart
+
+    def profiles(self, s, r, v=0):
+        """Dilated footprint profiles of every chart at scale `s` (pixels per unit).
+
+        Returns
+        -------
+        dims : (n, 2) int64
+            Footprint width and height ``(W, H)`` in pixels, margins of `r` included.
+        cols, rows : lists of (W_c, 2) and (H_c, 2) int64 arrays
+            Per column the lowest and highest footprint row; per row the leftmost and
+            rightmost footprint column (``+-BIG`` where empty).
+        """
+        n = self.n
+        q = self.variants[v][1] * s + (r + 0.5)  # footprint-local pixel coordinates, first pixel r
+        dims = self.dims(s, r, v)
+        X, owner = self._pieces(q)[:2]
+        ncol = np.r_[0, np.cumsum(dims[:, 0])]
+        nrow = np.r_[0, np.cumsum(dims[:, 1])]
+        cbot = np.full(ncol[-1], BIG)
+        ctop = np.full(ncol[-1], -BIG)
+        rlft = np.full(nrow[-1], BIG)
+        rrgt = np.full(nrow[-1], -BIG)
+        for t, i, j in sat_pixels(X, None, eps=_EPS):
+            c = owner[t]
+            np.minimum.at(cbot, ncol[c] + i, j)
+            np.maximum.at(ctop, ncol[c] + i, j)
+            np.minimum.at(rlft, nrow[c] + j, i)
+            np.maximum.at(rrgt, nrow[c] + j, i)
+        if r > 0:
+            # dilation by r: each footprint has r empty columns/rows on both sides, so the
+            # windows never mix two charts
+            size = 2 * r + 1
+            cbot = ndimage.minimum_filter1d(cbot, size, mode="constant", cval=BIG) - r
+            ctop = ndimage.maximum_filter1d(ctop, size, mode="constant", cval=-BIG) + r
+            rlft = ndimage.minimum_filter1d(rlft, size, mode="constant", cval=BIG) - r
+            rrgt = ndimage.maximum_filter1d(rrgt, size, mode="constant", cval=-BIG) + r
+        CP = np.stack([cbot, ctop], 1)
+        RP = np.stack([rlft, rrgt], 1)
+        cols = [CP[ncol[c]:ncol[c + 1]] for c in range(n)]  # views
+        rows = [RP[nrow[c]:nrow[c + 1]] for c in range(n)]
+        return dims, cols, rows
+
+    def footprints(self, s, r, v=0, which=None, g=1):
+        """Dilated footprints of charts `which` at scale `s` (pixels per unit), as cell runs.
+
+        On cells of ``g x g`` pixels (the footprint's corner at a cell corner), the
+        footprint of a chart is: the cells its boundary pieces touch (conservative test),
+        the cells of its zero-area or clockwise triangles, and the cells whose centre has a
+        nonzero winding number of the boundary; then dilated by ``ceil(r / g)`` cells and
+        clipped to the box. It contains every cell holding a pixel within Chebyshev distance
+        `r` of a pixel the chart covers conservatively (chart pixels start at ``r``).
+
+        Parameters
+        ----------
+        s : float
+        r : int
+        v : int
+            Orientation variant (`VARIANTS`).
+        which : (k,) int64 or None
+            Charts to rasterize (None: all).
+        g : int
+            Cell size in pixels.
+
+        Returns
+        -------
+        dims : (n, 2) int64
+            ``(W, H)`` in pixels of every chart (`dims`).
+        runs : dict
+            ``c -> (cols, rows)``: ``cols`` (a, 3) int64 rows ``(i, j0, j1)``, the vertical
+            cell runs of cell column ``i`` (sorted by column); ``rows`` (b, 3) int64 rows
+            ``(j, i0, i1)``, the horizontal runs of cell row ``j``.
+        """
+        n = self.n
+        q = (self.variants[v][1] * s + (r + 0.5)) / g  # footprint-local cell coordinates
+        dims = self.dims(s, r, v, g)
+        sel = np.ones(n, bool) if which is None else np.zeros(n, bool)
+        if which is not None:
+            sel[which] = True
+        W, H = dims[:, 0] // g, dims[:, 1] // g
+        st = W + 1  # one empty column closes every row, one empty row above and below
+        base = np.r_[0, np.cumsum(np.where(sel, (H + 2) * st, 0))]
+        canvas = np.zeros(int(base[-1]), dtype=bool)
+        X, owner, A, B, seg_chart = self._pieces(q, sel)
+        for t, i, j in sat_pixels(X, None, eps=_EPS):
+            c = owner[t]
+            canvas[base[c] + (j + 1) * st[c] + i] = True
+        # winding number at cell centres, by the signed crossings of the centre rows: each
+        # row of a block sums to zero (closed chains), so one cumulative sum serves all blocks
+        lo, hi = np.minimum(A[:, 1], B[:, 1]), np.maximum(A[:, 1], B[:, 1])
+        j0 = np.ceil(lo - 0.5).astype(np.int64)  # rows with lo <= j + 0.5 < hi
+        cnt = np.maximum(np.ceil(hi - 0.5).astype(np.int64) - j0, 0)
+        sid = np.repeat(np.arange(len(A)), cnt)
+        if len(sid):
+            jj = j0[sid] + np.arange(len(sid)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+            a, bb = A[sid], B[sid]
+            xc = a[:, 0] + (jj + 0.5 - a[:, 1]) * (bb[:, 0] - a[:, 0]) / (bb[:, 1] - a[:, 1])
+            c = seg_chart[sid]
+            i0 = np.clip(np.floor(xc + 0.5), 0, W[c]).astype(np.int64)  # first centre right of it
+            delta = np.zeros(len(canvas), dtype=np.int32)
+            np.add.at(delta, base[c] + (jj + 1) * st[c] + i0, np.where(bb[:, 1] > a[:, 1], -1, 1).astype(np.int32))
+            canvas |= np.cumsum(delta, dtype=np.int32) != 0
+        d = -(-r // g)
+        runs = {}
+        for c in np.flatnonzero(sel):
+            Bm = canvas[base[c]:base[c + 1]].reshape(H[c] + 2, st[c])
+            if d > 0:
+                Bm = ndimage.maximum_filter1d(Bm.view(np.uint8), 2 * d + 1, axis=0, mode="constant")
+                Bm = ndimage.maximum_filter1d(Bm, 2 * d + 1, axis=1, mode="constant").view(bool)
+                Bm[0] = Bm[-1] = False  # clip to the box
+                Bm[:, -1] = False
+            runs[c] = _runs(Bm)
+        return dims, runs
+
+
+def _runs(Bm, p=1):
+    """Vertical and horizontal runs of a block image ``(H + 2p, W + 1)`` (rows, columns)."""
+    T = Bm.T
+    s = np.nonzero(T[:, 1:] & ~T[:, :-1])  # run starts: (column, row index - 1)
+    e = np.nonzero(T[:, :-1] & ~T[:, 1:])
+    cols = np.stack([s[0], s[1] + 1 - p, e[1] - p], axis=1)
+    S = Bm.copy()
+    S[:, 1:] &= ~Bm[:, :-1]
+    E = Bm.copy()
+    E[:, :-1] &= ~Bm[:, 1:]
+    s, e = np.nonzero(S), np.nonzero(E)
+    rows = np.stack([s[0] - p, s[1], e[1]], axis=1)
+    return cols.astype(np.int64), rows.astype(np.int64)

@@ -1,0 +1,280 @@
+"""The scale search: `pack_charts`, its placement configurations and the polish.
+
+All charts share one uniform scale ``s`` (texels per 3D unit). `pack_charts` prepares the
+charts (`uvtool.atlas.pack.footprint.Charts`), picks the placement strategy by the chart
+count (`GRID_MAX_CHARTS`: `uvtool.atlas.pack.grid` up to it, else
+`uvtool.atlas.pack.skyline`) and searches the scale; the placements found become one
+rotation and translation per chart (`_finish`).
+
+Footprints are placed in a square of side ``R + 2 (r - border)`` shifted by
+``r - border``: the margin of ``r = ceil(padding / 2)`` around each chart may stick out of
+the atlas.
+
+1. The scale is searched (`_search_scale`): start where the charts cover a fixed share of
+   the atlas, rescale by the used height (on failure: the height needed, or the footprint
+   area fraction placed), then bisect until a fit and a failure are within a tolerance
+   (`_SEARCH`, per strategy).
+2. Polish (grid, 2 to 60 charts): packing is not monotone in the scale, and another
+   order or key often fits where the first one failed. Other placement configurations
+   (`CONFIGS`: order by area, bounding box area, half perimeter or longest side,
+   `placement_order`; key from centre of mass to top) are tried at `POLISH_STEP` times the
+   best scale found, up to ``min(POLISH_MAX, POLISH_WORK // n)`` placements for n charts
+   (about the work of one scale trial at 45 charts). A fixed `texels_per_unit` tries the
+   configurations in turn until one fits. Every placement is deterministic, so is the
+   result.
+"""
+
+import math
+
+import numpy as np
+
+from ...errors import InputError, ProcessingError
+from . import grid, skyline
+from .footprint import TURN_AREA, Charts
+
+#: the grid strategy packs at most this many charts; more go to the skyline, which fills less
+#: but takes about linear time in the number of charts (benchmarks/pack.py, docs/benchmarks.md)
+GRID_MAX_CHARTS = 300
+#: per strategy: (atlas share filled at the first scale, trials, stop ratio fail / fit)
+_SEARCH = {"grid": (0.70, 8, 1.01), "skyline": (0.8, 12, 1.003)}
+#: placement configurations tried: (order `placement_order`, key weight `kw` of
+#: `uvtool.atlas.pack.grid.place`); the first one in the scale search, the others after it
+#: (`_search_scale`) or, at a fixed scale, on failure
+CONFIGS = (("area", 1.0), ("bbox", 1.0), ("perimeter", 0.5), ("side", 0.5), ("perimeter", 0.0), ("area", 0.5))
+#: extra placements after the scale search, for n charts (grid only):
+#: min(POLISH_MAX, POLISH_WORK // n), at POLISH_STEP times the best scale found
+POLISH_MAX, POLISH_WORK, POLISH_STEP = 12, 60, 1.005
+#: exponent of the shrink ``(R / height) ** _SHRINK`` of the scale while nothing fits
+_SHRINK = 0.3
+
+
+def pack_charts(charts, resolution=2048, padding=4, texels_per_unit=None, *, border=0, strategy=None):
+    """Pack charts into ``[0, 1]^2`` by rotations, translations and one common scale.
+
+    Parameters
+    ----------
+    charts : list of (UV_i (k_i, 2) float64, F_i (m_i, 3) int64)
+        Charts in 3D length units (equal texel density wanted), each a counter-clockwise disk
+        without self-overlap; `F_i` indexes `UV_i`. Single triangles, tiny or zero-size
+        charts are fine. Clockwise or zero-area faces are handled by rasterizing them whole.
+    resolution : int
+        Atlas size ``R`` in pixels; padding is guaranteed on this grid.
+    padding : int
+        Minimum gap: no pixel conservatively covered by one chart lies within `padding`
+        pixels (Chebyshev) of a pixel covered by another.
+    texels_per_unit : float or None
+        Fixed scale (pixels per 3D unit). None: the largest scale found that fits.
+    border : int
+        Pixels every chart keeps from the atlas border (no covered pixel in the outer
+        `border` rows and columns). 0: charts may touch the border (clamp-to-edge sampling,
+        see `uvtool.atlas.pack`); ``ceil(padding / 2)`` for textures sampled with wrapping.
+    strategy : {"grid", "skyline"} or None
+        Force a placement strategy (tests, benchmarks). None: ``"grid"`` for at
+        most `GRID_MAX_CHARTS` charts, else ``"skyline"``.
+
+    Returns
+    -------
+    placed : list of (k_i, 2) float64
+        The charts' UVs in ``[0, 1]^2``: ``UV_i @ (s/R * Rot_i).T + t_i`` with ``Rot_i`` a
+        rotation (determinant +1) and ``s = texels_per_unit`` common to all charts.
+    info : dict
+        ``texels_per_unit`` (float); ``utilization`` (float): fraction of the atlas area
+        covered by the charts' triangles (pixel-centre utilization:
+        `uvtool.raster.coverage.atlas_pixel_report`); ``rotations`` (n,) float64 angle of each
+        chart's rotation in radians; ``translations`` (n, 2) float64; ``atlas_height_used``
+        (int): footprint rows used (atlas rows, margins may stick out), at most ``R``; ``trials`` (int): scales tried;
+        ``strategy`` (str): ``"grid"`` or ``"skyline"``, the placement used.
+
+    Raises
+    ------
+    InputError
+        Malformed charts.
+    ProcessingError
+        With `texels_per_unit`, when the charts do not fit into ``R x R``; without it, when
+        no scale fits (more charts than the padded pixels can hold).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> tri = (np.array([[0.0, 0.0], [2.0, 0.0], [0.0, 1.0]]), np.array([[0, 1, 2]]))
+    >>> placed, info = pack_charts([tri, tri], resolution=64, padding=2)
+    >>> bool(all(((p >= 0) & (p <= 1)).all() for p in placed))
+    True
+    """
+    R = int(resolution)
+    pad = int(padding)
+    if R < 1 or pad < 0:
+        raise InputError("pack_charts: resolution must be >= 1 and padding >= 0")
+    r = (pad + 1) // 2
+    m = int(border)
+    if m < 0 or R - 2 * m < 1:
+        raise InputError("pack_charts: border must be >= 0 and leave room in the atlas")
+    # footprints are placed in a square of side Rp, shifted by -shift: a footprint's margin
+    # of r may stick out of the atlas by r - m (its chart's pixels stay m from the border)
+    shift = r - m
+    Rp = R + 2 * shift
+    ch = Charts(charts)
+    strategy = strategy or ("grid" if ch.n <= GRID_MAX_CHARTS else "skyline")
+    if strategy not in _SEARCH:
+        raise InputError(f"pack_charts: unknown strategy {strategy!r}")
+    g = grid.CELL if R >= 1024 else 1
+    R_user, R = R, Rp  # placement in the enlarged square
+
+    orders = {}  # placement orders by name (CONFIGS)
+    cache = {}  # footprints of the last scale, shared by the configurations
+
+    def attempt(s, cfg=0):
+        name, kw = CONFIGS[cfg]
+        if name not in orders:
+            orders[name] = placement_order(ch, name)
+        order = orders[name]
+        if strategy == "skyline":
+            profs = [ch.profiles(s, r, v) for v in range(len(ch.variants))]
+            height, place = skyline.place(order, profs, R)
+            return height, (s, [p[0] for p in profs], place)
+        if cache.get("s") != s:
+            dims0 = ch.dims(s, r, 0, g)
+            big = np.flatnonzero(dims0[:, 0] * dims0[:, 1] > TURN_AREA * R * R)
+            cache["s"] = s
+            cache["fps"] = [ch.footprints(s, r, 0, None, g)] + [
+                ch.footprints(s, r, v, big, g) for v in range(1, len(ch.variants))]
+        fps = cache["fps"]
+        height, place = grid.place(order, fps, R, g, kw)
+        return height, (s, [f[0] for f in fps], place)
+
+    trials = 0
+    if texels_per_unit is not None:
+        s = float(texels_per_unit)
+        if not (s > 0 and math.isfinite(s)):
+            raise InputError("pack_charts: texels_per_unit must be a positive number")
+        height, best = attempt(s)
+        trials = 1
+        for cfg in range(1, len(CONFIGS) if strategy == "grid" else 1):  # other placements
+            if height <= R:
+                break
+            height, best = attempt(s, cfg)
+            trials += 1
+        if height > R:
+            need = "a chart wider than the atlas" if height == math.inf else f"{height - 2 * shift} rows"
+            raise ProcessingError(
+                f"charts do not fit into a {R_user}x{R_user} atlas at {s:g} texels per unit "
+                f"(padding {pad}): they need {need}; lower texels_per_unit or raise the resolution"
+            )
+        best_h = height
+    else:
+        extra = min(POLISH_MAX, POLISH_WORK // ch.n) if strategy == "grid" and ch.n > 1 else 0
+        best, best_h, trials = _search_scale(attempt, ch, R, r, *_SEARCH[strategy], size=R_user, extra=extra,
+                                              padding=pad)
+    s, dims, place = best
+    placed, info = _finish(ch, s, r, R_user, dims, place, best_h, trials, shift)
+    info["strategy"] = strategy
+    return placed, info
+
+
+def placement_order(ch, name):
+    """Placement order `name` (`CONFIGS`) of the charts: decreasing area, bounding box
+    area, half perimeter or longest side of the box (ties: chart index)."""
+    ext = ch.variants[0][2]
+    key = {"area": ch.area, "bbox": ext.prod(1), "perimeter": ext.sum(1), "side": ext.max(1)}[name]
+    return np.argsort(-key, kind="stable")
+
+
+def _search_scale(attempt, ch, R, r, fill, max_trials, tol, size=None, extra=0, padding=None):
+    """Largest scale found whose packing fits: rescale by the height model, then bisect.
+
+    The first scale fills the share `fill` of the atlas with chart area; a fit grows the
+    scale by ``sqrt(R / height)`` (1% to 10%), a failure shrinks it by ``sqrt(R / height)``
+    (1% to 20%; `attempt` reports the height needed, or ``R`` over the footprint area
+    fraction placed); once a fit and a failure bracket it, geometric bisection until they
+    are within `tol`. At most `max_trials` scales once one fits. `size` and `padding` are
+    the atlas side and the padding asked for, as the error messages report them (``2 r``
+    is the padding rounded up to even).
+    """
+    span = ch.variants[0][2].max() if ch.n else 0.0
+    if span <= 0:  # only points: the scale does not matter
+        h, best = attempt(1.0)
+        if h > R:
+            raise ProcessingError(f"{ch.n} charts do not fit into a {size}x{size} atlas with padding {padding}")
+        return best, h, 1
+    # the longest chart side must fit the square: a footprint is floor(span * s + r + 0.5 +
+    # eps) + r + 1 pixels wide (`Charts.dims`)
+    s_max = max(R - 2 * r - 0.5 - 1e-4, 1) / span
+    total = ch.area.sum()
+    s = min(s_max, math.sqrt(fill * R * R / total)) if total > 0 else s_max
+    best, best_s, best_h, fail_s = None, 0.0, None, math.inf
+    trials = 0
+    while trials < max_trials or (best is None and trials < 60):
+        h, res = attempt(s)
+        trials += 1
+        if h <= R:
+            if s > best_s:
+                best, best_s, best_h = res, s, h
+        else:
+            fail_s = min(fail_s, s)
+        if best is not None and fail_s / best_s < tol:
+            break
+        if best is None:  # shrink
+            s *= 0.7 if h == math.inf else min(0.99, max(0.8, 0.995 * (R / h) ** _SHRINK))
+            if s < 1e-9 * s_max:
+                break
+        elif fail_s == math.inf:  # grow up to the bound
+            if best_s >= s_max:
+                break
+            s = min(s_max, best_s * min(1.1, max(1.01, math.sqrt(R / max(best_h, 1)))))
+        else:
+            s = math.sqrt(best_s * fail_s)
+    if best is None:
+        raise ProcessingError(
+            f"{ch.n} charts do not fit into a {size}x{size} atlas with padding {padding} at any scale: "
+            "raise the resolution or lower the padding"
+        )
+    # polish: the other placement configurations, each at a scale POLISH_STEP above the
+    # best fit (packing is not monotone in the scale: a slightly larger one may fit)
+    i = 0
+    while i < extra and best_s < s_max:
+        cfg = (1 + i) % len(CONFIGS)
+        s = min(s_max, best_s * POLISH_STEP)
+        h, res = attempt(s, cfg)
+        trials += 1
+        i += 1
+        if h <= R:
+            best, best_s, best_h = res, s, h
+    return best, best_h, trials
+
+
+def _finish(ch, s, r, R, dims, place, height, trials, shift=0):
+    """Apply the placements: rotation k * 90 degrees of the footprint, integer offsets, then
+    the shift by ``-shift`` pixels of the placement square into the atlas."""
+    n = ch.n
+    vc = ch.vchart
+    x, y, k, v = place[vc, 0], place[vc, 1], place[vc, 2], place[vc, 3]
+
+    Q = np.choose(v[:, None], [var[1] for var in ch.variants])
+    q = Q * s + (r + 0.5)
+    dims = np.stack(dims)  # (variants, n, 2)
+    W, H = dims[place[vc, 3], vc, 0], dims[place[vc, 3], vc, 1]
+    qx, qy = q[:, 0], q[:, 1]
+    # counter-clockwise turns of the footprint (see `uvtool.atlas.pack.grid.turned_runs`), then the offset
+    px = np.select([k == 0, k == 1, k == 2], [qx, H - qy, W - qx], qy) + (x - shift)
+    py = np.select([k == 0, k == 1, k == 2], [qy, qx, H - qy], W - qx) + (y - shift)
+    UV = np.stack([px, py], axis=1) / R
+    placed = [UV[ch.voff[c]:ch.voff[c + 1]] for c in range(n)]
+    angles = np.stack([var[0] for var in ch.variants])  # (variants, n)
+    rot = angles[place[:, 3], np.arange(n)] + place[:, 2] * (np.pi / 2)
+    rot = np.mod(rot + np.pi, 2 * np.pi) - np.pi
+    # translation t_c of UV_c -> (s/R) Rot_c UV_c + t_c, read off each chart's first vertex
+    trans = np.zeros((n, 2))
+    has = np.flatnonzero(np.diff(ch.voff) > 0)
+    v0 = ch.voff[has]
+    cs, sn = np.cos(rot[has]), np.sin(rot[has])
+    P0 = ch.V[v0]
+    trans[has] = UV[v0] - (s / R) * np.stack([cs * P0[:, 0] - sn * P0[:, 1], sn * P0[:, 0] + cs * P0[:, 1]], 1)
+    info = {
+        "texels_per_unit": float(s),
+        "utilization": float(ch.area.sum() * s * s / (R * R)),
+        "rotations": rot,
+        "translations": trans,
+        "atlas_height_used": int(min(R, max(height - shift, 0))),
+        "trials": int(trials),
+    }
+    return placed, info
