@@ -2,7 +2,8 @@
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
-# the runtime (what `pip install uvtool` gives) for the demo; the test extras on top for the tests
+# the runtime (what `pip install uvtool` gives: permissive licences only) for the demo; the
+# test extras and the optional GPL solvers on top for the tests, so that every backend is tested
 RUNTIME := $(VENV)/.runtime
 TESTING := $(VENV)/.testing
 
@@ -17,7 +18,7 @@ $(RUNTIME): $(BIN)/python pyproject.toml
 	touch $(RUNTIME)
 
 $(TESTING): $(RUNTIME)
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -e '.[test,cholmod]'
 	touch $(TESTING)
 
 demo: $(RUNTIME)
