@@ -163,3 +163,11 @@ def test_paths_named_in_the_architecture_page_exist():
             if not re.search(rf"^(def|class) {attr}\b|^{attr}\s*=", known[mod].read_text(), re.M):
                 bad.append(d)
     assert not bad, f"docs/architecture.md names modules or attributes that do not exist: {bad}"
+
+
+def test_every_folder_of_the_package_is_a_regular_package():
+    # setuptools' find_packages ships only folders with an __init__.py: a folder without one
+    # works in the source tree and is missing from the wheel
+    missing = [str(d.relative_to(ROOT)) for d in PACKAGE.rglob("*") if d.is_dir() and d.name != "__pycache__"
+               and not (d / "__init__.py").exists()]
+    assert not missing, f"folders without __init__.py: {missing}"
