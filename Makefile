@@ -40,7 +40,7 @@ demo: $(RUNTIME)
 	@echo "demo outputs written to out/"
 
 test: $(TESTING)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto
 
 bench: $(TESTING)
 	$(BIN)/python benchmarks/solvers.py

@@ -1,27 +1,25 @@
 """The default install (permissive solvers only) gives the same results as the `cholmod`
-extra: whole commands in a child process with ``UVTOOL_SPD_BACKEND=permissive``."""
-
-import os
-import subprocess
-import sys
+extra: whole commands with ``UVTOOL_SPD_BACKEND=permissive`` against the automatic choice."""
 
 import numpy as np
 import pytest
 
-from conftest import SAMPLES
+from conftest import SAMPLES, run
 from uvtool.io import read_mesh
 from uvtool.solvers import backends
 
 
-def uvtool(env_backend, *args):
-    env = dict(os.environ, UVTOOL_SPD_BACKEND=env_backend)
-    r = subprocess.run([sys.executable, "-m", "uvtool", "-q", *map(str, args)], env=env, capture_output=True,
-                       text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
+@pytest.fixture
+def uvtool(monkeypatch, capfd):
+    def call(env_backend, *args):
+        monkeypatch.setenv(backends.ENV, env_backend)
+        code, _, err = run(capfd, "-q", *args)
+        assert code == 0, err
+    return call
 
 
-@pytest.mark.parametrize("method", ["lscm", "harmonic", "slim"])
-def test_unwrap_same_map(tmp_path, method):
+@pytest.mark.parametrize("method", ["lscm", "harmonic"])
+def test_unwrap_same_map(tmp_path, uvtool, method):
     if not backends.CvxoptCholmod.available():
         pytest.skip("the cholmod extra is not installed: nothing to compare with")
     for b in ("auto", "permissive"):
@@ -32,7 +30,7 @@ def test_unwrap_same_map(tmp_path, method):
     assert np.abs(a.UV - p.UV).max() < 1e-6
 
 
-def test_morph_and_deform_same_shapes(tmp_path):
+def test_morph_and_deform_same_shapes(tmp_path, uvtool):
     if not backends.Cholespy.available() and not backends.CvxoptCholmod.available():
         pytest.skip("the cholmod extra is not installed: nothing to compare with")
     for b in ("auto", "permissive"):

@@ -1,14 +1,27 @@
 """All file input and output: meshes (OBJ by uvtool's own parser, the rest through trimesh),
 images (OpenImageIO), reports and handle files; every write atomic. Imports nothing of uvtool
-but `errors` and `registry`."""
+but `errors` and `registry`.
 
-from .atomic import atomic_path, atomic_write, check_output_path
-from .formats import IMAGE_FORMATS, MESH_READERS, MESH_WRITERS
-from .read import MeshData, read_mesh
-from .write import write_json, write_lines, write_mesh, write_obj, write_ply, write_text
+The names below are loaded on first use, so that reading the format table (the CLI's
+``--help``) does not import numpy.
+"""
 
-__all__ = [
-    "IMAGE_FORMATS", "MESH_READERS", "MESH_WRITERS", "MeshData", "atomic_path", "atomic_write",
-    "check_output_path", "read_mesh", "write_json", "write_lines", "write_mesh", "write_obj", "write_ply",
-    "write_text",
-]
+import importlib
+
+_EXPORTS = {
+    "IMAGE_FORMATS": "formats", "MESH_READERS": "formats", "MESH_WRITERS": "formats",
+    "atomic_path": "atomic", "atomic_write": "atomic", "check_output_path": "atomic",
+    "MeshData": "read", "read_mesh": "read",
+    "write_json": "write", "write_lines": "write", "write_mesh": "write", "write_obj": "write",
+    "write_ply": "write", "write_text": "write",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name):
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -10,8 +10,8 @@ import tempfile
 import time
 
 from ..errors import UvtoolError
-from ..io import check_output_path, write_text
-from .report import Clock, finish, header
+from ..io import write_text
+from .report import Clock, check_outputs, finish, header
 
 #: Columns of the table: (key, header, format).
 COLUMNS = [
@@ -62,9 +62,7 @@ def compare_file(inp, resolution=2048, padding=4, atlas=False, method=None, xatl
     """
     from .unwrap import unwrap_file
 
-    for p in (report, markdown):
-        if p:
-            check_output_path(p)
+    check_outputs(report, markdown)
     clock = Clock()
     rows = []
     with tempfile.TemporaryDirectory(prefix="uvtool-compare-") as tmp:

@@ -6,13 +6,13 @@ import os
 import numpy as np
 
 from ..errors import InputError, ProcessingError
-from ..io import check_output_path, read_mesh
+from ..io import read_mesh
 from ..metrics.deformation import deformation_metrics
 from ..deform.handles import build_handles
 from ..io.handles import read_handle_file
 from ..deform.registry import DEFORM_METHODS
 from .outputs import write_mesh_output
-from .report import Clock, file_header, finish, header
+from .report import Clock, check_outputs, file_header, finish, header
 
 log = logging.getLogger("uvtool")
 
@@ -59,8 +59,7 @@ def deform_file(inp, out, handles, method=None, steps=1, weight=None, report=Non
     if not 1 <= steps <= 10000:
         raise InputError("--steps must be within 1..10000")
     paths = _frame_paths(os.fspath(out), steps)
-    for p in paths + ([report] if report else []):
-        check_output_path(p)
+    check_outputs(*paths, report)
     mesh = read_mesh(inp, with_uv=True)
     V, F = mesh.V, mesh.F
     h = read_handles(handles, V)

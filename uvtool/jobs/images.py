@@ -9,7 +9,7 @@ import numpy as np
 from ..errors import InputError
 from ..io import read_mesh
 from ..io.image import check_image_path, write_image
-from .report import Clock, finish, header
+from .report import Clock, check_outputs, finish, header
 
 
 def _mesh_with_uv(path):
@@ -35,6 +35,7 @@ def checker_render_file(inp, out, size=(1024, 1024), views=("three-quarter",), c
 
     clock = Clock()
     check_image_path(out)
+    check_outputs(report)
     mesh = _mesh_with_uv(inp)
     img, info = render_mesh(mesh.V, mesh.F, mesh.UV, mesh.FUV, width=size[0], height=size[1], views=views,
                             color_by=color_by, value_range=value_range, checker=checker, up=up, ortho=ortho,
@@ -50,6 +51,7 @@ def checker_texture_file(out, size=(1024, 1024), checker=16, lines=False, report
 
     clock = Clock()
     check_image_path(out)
+    check_outputs(report)
     if not (8 <= size[0] <= 16384 and 8 <= size[1] <= 16384):
         raise InputError(f"image size {size[0]}x{size[1]} out of range (8 to 16384 pixels a side)")
     if not (np.isfinite(checker) and checker > 0):
@@ -74,6 +76,7 @@ def layout_file(inp, out, size=1024, background="checker", color_by="stretch", c
     """Write the UV layout image of a mesh file; returns the report."""
     clock = Clock()
     check_image_path(out)
+    check_outputs(report)
     mesh = _mesh_with_uv(inp)
     info = layout_arrays_to_file(out, mesh.V, mesh.F, mesh.UV, mesh.FUV, size=size, background=background,
                                  color_by=color_by, checker=checker, value_range=value_range, aa=aa,

@@ -10,7 +10,7 @@ from ..geometry.measures import signed_volume, surface_area
 from ..morph.common import check_keys, check_weights, frame_times, path_weights
 from ..morph.registry import MORPH_METHODS
 from .outputs import write_mesh_output
-from .report import Clock, file_header, finish, header
+from .report import Clock, check_outputs, file_header, finish, header
 
 
 def _frame_plan(K, frames, times, weights, path):
@@ -65,6 +65,7 @@ def morph_files(inputs, outdir, frames=None, times=None, weights=None, method=No
         raise InputError(f"unknown frame format {fmt!r} (use obj or ply)")
     if prefix != os.path.basename(prefix) or not prefix:
         raise InputError(f"frame prefix {prefix!r} must be a plain file name")
+    check_outputs(report)
     outdir = os.fspath(outdir)
     if os.path.exists(outdir) and not os.path.isdir(outdir):
         raise InputError("output exists and is not a folder", outdir)

@@ -9,7 +9,7 @@ import time
 import numpy as np
 
 from .. import __version__
-from ..io import write_json
+from ..io import check_output_path, write_json
 
 
 class Clock:
@@ -41,6 +41,13 @@ def file_header(command, **sources):
     """The comment block written at the top of text outputs: ``uvtool VERSION COMMAND`` and
     one ``key: value`` line per source."""
     return "\n".join([f"uvtool {__version__} {command}"] + [f"{k}: {v}" for k, v in sources.items()])
+
+
+def check_outputs(*paths):
+    """Raise InputError before any work if an output path cannot be written (None: not asked for)."""
+    for p in paths:
+        if p is not None and p != "":
+            check_output_path(p)
 
 
 def finish(report, clock, path=None):

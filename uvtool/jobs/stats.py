@@ -3,7 +3,7 @@
 from ..errors import InputError
 from ..io import read_mesh
 from ..metrics.atlas import atlas_measures
-from .report import Clock, finish, header
+from .report import Clock, check_outputs, finish, header
 
 
 def stats_file(path, resolution=2048, padding=4, report=None):
@@ -19,6 +19,7 @@ def stats_file(path, resolution=2048, padding=4, report=None):
         Also write the dict as JSON.
     """
     clock = Clock()
+    check_outputs(report)
     mesh = read_mesh(path, with_uv=True)
     if mesh.UV is None:
         raise InputError("no texture coordinates (vt) in file", path)

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError, ProcessingError, TopologyError
-from ..io import check_output_path, read_mesh, write_lines
+from ..io import read_mesh, write_lines
 from ..io.image import check_image_path
 from ..metrics.atlas import atlas_measures
 from ..param import METHODS
@@ -19,7 +19,7 @@ from ..param.fit import fit_unit_square, orient_positive
 from ..topology import check_disk
 from ..topology.repair import CleanMesh, clean_mesh, normalize_positions, restore_faces
 from .outputs import write_mesh_output
-from .report import Clock, file_header, finish, header, jsonable
+from .report import Clock, check_outputs, file_header, finish, header, jsonable
 
 
 @dataclass
@@ -207,9 +207,7 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
     from ..atlas import MAX_STRETCH, CHART_METHOD
 
     options = dict(options or {})
-    for target in (out, report, chart_ids):
-        if target is not None:
-            check_output_path(target)
+    check_outputs(out, report, chart_ids)
     for target in (layout, heatmap):
         if target is not None:
             check_image_path(target)
