@@ -9,7 +9,7 @@ option given to a method that does not take it is an error, never silently ignor
 
 import importlib
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from .errors import InputError
 
@@ -33,9 +33,7 @@ class Entry:
     options : tuple of str
         Keyword options the target accepts (beyond its positional inputs).
     kind : str
-        A sub-family, e.g. "fixed-boundary" (free text, shown in the docs).
-    extra : dict
-        Family-specific facts that need no import (e.g. a file format's extensions).
+        A sub-family, e.g. "fixed-boundary" (free text).
     """
 
     name: str
@@ -43,7 +41,6 @@ class Entry:
     summary: str
     options: tuple = ()
     kind: str = ""
-    extra: dict = field(default_factory=dict, compare=False, hash=False)
 
     def load(self):
         """The target object (function or class)."""

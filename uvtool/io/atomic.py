@@ -1,7 +1,12 @@
-"""Atomic file writes: a temporary file beside the target, renamed over it only on success,
-so that a failure never leaves a partial file at the target's path."""
+"""Atomic file writes: a temporary file beside the target, flushed to disk and renamed over it
+only on success, so that a failure never leaves a partial file at the target's path.
+
+Inside `output_transaction` the renames wait for the end of the block: all the files a command
+writes appear together, or (on any failure) none of them does.
+"""
 
 import contextlib
+import contextvars
 import os
 import tempfile
 
@@ -33,12 +38,50 @@ def atomic_path(path, suffix=".tmp"):
     os.close(fd)
     try:
         yield tmp
+        _sync(tmp)
         os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
+        pending = _PENDING.get()
+        if pending is None:
+            os.replace(tmp, path)
+        else:
+            pending.append((tmp, path))
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
+
+
+def _sync(path):
+    """Flush a written file to the disk (a full disk shows here, not after the rename)."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+#: the (temporary, target) pairs of the innermost `output_transaction`, or None
+_PENDING = contextvars.ContextVar("uvtool_pending_outputs", default=None)
+
+
+@contextlib.contextmanager
+def output_transaction():
+    """Files written by `atomic_path` in the block are renamed into place only when the block
+    succeeds, all together; on any failure every temporary file is removed and no target is
+    touched. Nested blocks commit their own files when they end."""
+    pending = []
+    token = _PENDING.set(pending)
+    try:
+        yield
+    except BaseException:
+        _PENDING.reset(token)
+        for tmp, _ in pending:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+        raise
+    _PENDING.reset(token)
+    for tmp, path in pending:
+        os.replace(tmp, path)
 
 
 @contextlib.contextmanager

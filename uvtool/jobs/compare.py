@@ -11,7 +11,7 @@ import time
 
 from ..errors import UvtoolError
 from ..io import write_text
-from .report import Clock, check_outputs, finish, header
+from .report import Clock, check_outputs, finish, header, transactional
 
 #: Columns of the table: (key, header, format).
 COLUMNS = [
@@ -49,6 +49,7 @@ def _row(tool, rep=None, error=None, wall=None):
     return row
 
 
+@transactional
 def compare_file(inp, resolution=2048, padding=4, atlas=False, method=None, xatlas_timeout=600,
                  max_stretch=None, report=None, markdown=None):
     """Run uvtool and xatlas on one mesh file; returns ``{"input", "rows": [uvtool, xatlas], ...}``.
@@ -62,7 +63,7 @@ def compare_file(inp, resolution=2048, padding=4, atlas=False, method=None, xatl
     """
     from .unwrap import unwrap_file
 
-    check_outputs(report, markdown)
+    check_outputs(report, markdown, inputs=(inp,))
     clock = Clock()
     rows = []
     with tempfile.TemporaryDirectory(prefix="uvtool-compare-") as tmp:

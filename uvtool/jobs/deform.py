@@ -12,7 +12,7 @@ from ..deform.handles import build_handles
 from ..io.handles import read_handle_file
 from ..deform.registry import DEFORM_METHODS
 from .outputs import write_mesh_output
-from .report import Clock, check_outputs, file_header, finish, header
+from .report import Clock, check_outputs, file_header, finish, header, transactional
 
 log = logging.getLogger("uvtool")
 
@@ -31,6 +31,7 @@ def read_handles(path, V):
     return build_handles(read_handle_file(path), V)
 
 
+@transactional
 def deform_file(inp, out, handles, method=None, steps=1, weight=None, report=None, options=None):
     """Deform a mesh by handles and write the result(s); returns the report dict.
 
@@ -59,7 +60,7 @@ def deform_file(inp, out, handles, method=None, steps=1, weight=None, report=Non
     if not 1 <= steps <= 10000:
         raise InputError("--steps must be within 1..10000")
     paths = _frame_paths(os.fspath(out), steps)
-    check_outputs(*paths, report)
+    check_outputs(*paths, report, inputs=(inp, handles))
     mesh = read_mesh(inp, with_uv=True)
     V, F = mesh.V, mesh.F
     h = read_handles(handles, V)

@@ -9,7 +9,7 @@ import numpy as np
 from ..errors import InputError
 from ..io import read_mesh
 from ..io.image import check_image_path, write_image
-from .report import Clock, check_outputs, finish, header
+from .report import Clock, check_outputs, finish, header, transactional
 
 
 def _mesh_with_uv(path):
@@ -27,6 +27,7 @@ def _report(command, inp, out, info, clock, report, **options):
     return finish(rep, clock, report)
 
 
+@transactional
 def checker_render_file(inp, out, size=(1024, 1024), views=("three-quarter",), checker=16, color_by=None,
                         value_range=None, background=(1.0, 1.0, 1.0), aa=2, up="y", ortho=False, fov=30.0,
                         shading="smooth", report=None):
@@ -35,7 +36,7 @@ def checker_render_file(inp, out, size=(1024, 1024), views=("three-quarter",), c
 
     clock = Clock()
     check_image_path(out)
-    check_outputs(report)
+    check_outputs(out, report, inputs=(inp,))
     mesh = _mesh_with_uv(inp)
     img, info = render_mesh(mesh.V, mesh.F, mesh.UV, mesh.FUV, width=size[0], height=size[1], views=views,
                             color_by=color_by, value_range=value_range, checker=checker, up=up, ortho=ortho,
@@ -45,13 +46,14 @@ def checker_render_file(inp, out, size=(1024, 1024), views=("three-quarter",), c
                    ortho=ortho, fov=fov, shading=shading)
 
 
+@transactional
 def checker_texture_file(out, size=(1024, 1024), checker=16, lines=False, report=None):
     """Write a checkerboard texture image; returns the report."""
     from ..render.layout import checker_texture
 
     clock = Clock()
     check_image_path(out)
-    check_outputs(report)
+    check_outputs(out, report)
     if not (8 <= size[0] <= 16384 and 8 <= size[1] <= 16384):
         raise InputError(f"image size {size[0]}x{size[1]} out of range (8 to 16384 pixels a side)")
     if not (np.isfinite(checker) and checker > 0):
@@ -71,12 +73,13 @@ def layout_arrays_to_file(out, V, F, UV, FUV, size=1024, background="checker", c
     return info
 
 
+@transactional
 def layout_file(inp, out, size=1024, background="checker", color_by="stretch", checker=16, value_range=None,
                 aa=2, wireframe=True, report=None):
     """Write the UV layout image of a mesh file; returns the report."""
     clock = Clock()
     check_image_path(out)
-    check_outputs(report)
+    check_outputs(out, report, inputs=(inp,))
     mesh = _mesh_with_uv(inp)
     info = layout_arrays_to_file(out, mesh.V, mesh.F, mesh.UV, mesh.FUV, size=size, background=background,
                                  color_by=color_by, checker=checker, value_range=value_range, aa=aa,

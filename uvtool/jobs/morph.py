@@ -10,7 +10,7 @@ from ..geometry.measures import signed_volume, surface_area
 from ..morph.common import check_keys, check_weights, frame_times, path_weights
 from ..morph.registry import MORPH_METHODS
 from .outputs import write_mesh_output
-from .report import Clock, check_outputs, file_header, finish, header
+from .report import Clock, check_outputs, file_header, finish, header, transactional
 
 
 def _frame_plan(K, frames, times, weights, path):
@@ -29,6 +29,7 @@ def _frame_plan(K, frames, times, weights, path):
     return [(float(t), path_weights(t, K, path)) for t in times]
 
 
+@transactional
 def morph_files(inputs, outdir, frames=None, times=None, weights=None, method=None, path="linear",
                 fmt="obj", prefix="frame", report=None, options=None, progress=None):
     """Interpolate between key meshes and write the frames; returns the report dict.
@@ -65,7 +66,7 @@ def morph_files(inputs, outdir, frames=None, times=None, weights=None, method=No
         raise InputError(f"unknown frame format {fmt!r} (use obj or ply)")
     if prefix != os.path.basename(prefix) or not prefix:
         raise InputError(f"frame prefix {prefix!r} must be a plain file name")
-    check_outputs(report)
+    check_outputs(report, inputs=inputs)
     outdir = os.fspath(outdir)
     if os.path.exists(outdir) and not os.path.isdir(outdir):
         raise InputError("output exists and is not a folder", outdir)
@@ -97,11 +98,12 @@ def morph_files(inputs, outdir, frames=None, times=None, weights=None, method=No
         if progress is not None:
             progress(i + 1, len(plan))
     clock.lap("frames")
+    names = [os.path.join(outdir, f"{prefix}_{rec['index']:04d}.{fmt}") for _, rec in results]
     os.makedirs(outdir, exist_ok=True)
+    check_outputs(*names, report, inputs=inputs)
     keys = " ".join(str(p) for p in inputs)
     out_frames = []
-    for V, rec in results:
-        name = os.path.join(outdir, f"{prefix}_{rec['index']:04d}.{fmt}")
+    for name, (V, rec) in zip(names, results):
         write_mesh_output(name, V, A.F, A.UV, A.FUV, header=file_header(f"morph --method {method}", keys=keys, t=rec["t"]))
         out_frames.append(dict(rec, file=name))
     clock.lap("write")

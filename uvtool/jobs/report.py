@@ -4,12 +4,15 @@ A report is a plain dict, written with sorted keys (`uvtool.io.write_json`) so t
 give identical bytes except for the timings.
 """
 
+import functools
 import time
 
 import numpy as np
 
 from .. import __version__
+from ..errors import InputError
 from ..io import check_output_path, write_json
+from ..io.atomic import output_transaction
 
 
 class Clock:
@@ -43,11 +46,31 @@ def file_header(command, **sources):
     return "\n".join([f"uvtool {__version__} {command}"] + [f"{k}: {v}" for k, v in sources.items()])
 
 
-def check_outputs(*paths):
-    """Raise InputError before any work if an output path cannot be written (None: not asked for)."""
+def check_outputs(*paths, inputs=()):
+    """Raise InputError before any work if an output path cannot be written, names the same
+    file as another output or as an input (None: not asked for)."""
+    import os
+
+    seen = {os.path.realpath(p): p for p in inputs if p}
     for p in paths:
-        if p is not None and p != "":
-            check_output_path(p)
+        if p is None or p == "":
+            continue
+        check_output_path(p)
+        real = os.path.realpath(p)
+        if real in seen:
+            raise InputError(f"is also {'an input' if seen[real] in inputs else 'another output'} "
+                             f"({seen[real]}): refusing to overwrite it", p)
+        seen[real] = p
+
+
+def transactional(job):
+    """Run a job function inside `uvtool.io.atomic.output_transaction`: every file it writes
+    appears when it returns, or none does when it fails."""
+    @functools.wraps(job)
+    def run(*args, **kwargs):
+        with output_transaction():
+            return job(*args, **kwargs)
+    return run
 
 
 def finish(report, clock, path=None):

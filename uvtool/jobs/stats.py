@@ -3,9 +3,10 @@
 from ..errors import InputError
 from ..io import read_mesh
 from ..metrics.atlas import atlas_measures
-from .report import Clock, check_outputs, finish, header
+from .report import Clock, check_outputs, finish, header, transactional
 
 
+@transactional
 def stats_file(path, resolution=2048, padding=4, report=None):
     """Metrics of the UVs stored in a mesh file (the unwrap report's keys), as a dict.
 
@@ -19,7 +20,7 @@ def stats_file(path, resolution=2048, padding=4, report=None):
         Also write the dict as JSON.
     """
     clock = Clock()
-    check_outputs(report)
+    check_outputs(report, inputs=(path,))
     mesh = read_mesh(path, with_uv=True)
     if mesh.UV is None:
         raise InputError("no texture coordinates (vt) in file", path)

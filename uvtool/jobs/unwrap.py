@@ -19,7 +19,7 @@ from ..param.fit import fit_unit_square, orient_positive
 from ..topology import check_disk
 from ..topology.repair import CleanMesh, clean_mesh, normalize_positions, restore_faces
 from .outputs import write_mesh_output
-from .report import Clock, check_outputs, file_header, finish, header, jsonable
+from .report import Clock, check_outputs, file_header, finish, header, jsonable, transactional
 
 
 @dataclass
@@ -177,6 +177,7 @@ def xatlas_layout(mesh, resolution, padding, timeout, path=None):
                   method_info=info), ident
 
 
+@transactional
 def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, max_stretch=None,
                 max_charts=None, resolution=2048, padding=4, texels_per_unit=None, chart_ids=None,
                 progress=None, xatlas_timeout=600, layout=None, heatmap=None, image_size=1024):
@@ -207,10 +208,10 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
     from ..atlas import MAX_STRETCH, CHART_METHOD
 
     options = dict(options or {})
-    check_outputs(out, report, chart_ids)
     for target in (layout, heatmap):
         if target is not None:
             check_image_path(target)
+    check_outputs(out, report, chart_ids, layout, heatmap, inputs=(inp,))
     max_stretch = MAX_STRETCH if max_stretch is None else float(max_stretch)
     clock = Clock()
     mesh = read_mesh(inp)
