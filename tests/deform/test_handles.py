@@ -76,3 +76,49 @@ def test_yaml_handles_equal_json(tmp_path):
     (tmp_path / "bad.yaml").write_text("fixed: [unclosed\n")
     with pytest.raises(InputError, match="invalid YAML"):
         read_handles(tmp_path / "bad.yaml", V)
+
+
+ALIAS_BOMB = "\n".join(["a: &a [x, x, x, x, x, x, x, x, x]"] +
+                       [f"{c}: &{c} [{', '.join('*' + p for _ in range(9))}]"
+                        for p, c in zip("abcdefgh", "bcdefghi")] + ["fixed: *i", "handles: []"]) + "\n"
+
+
+@pytest.mark.parametrize("name, text, message", [
+    ("bomb.yaml", ALIAS_BOMB, "aliases"),
+    ("deep.json", "[" * 100000 + "]" * 100000, "nested more than"),
+    ("deep.yaml", "[" * 5000 + "]" * 5000, "nested more than"),
+    ("huge-id.json", '{"handles": [{"select": {"ids": [1e30]}, "transform": {"translate": [0, 0, 1]}}]}',
+     "out of range"),
+    ("big-id.json", '{"handles": [{"select": {"ids": [100000000000000000000000]}, "transform": {"translate": [0, 0, 1]}}]}',
+     "out of range"),
+    ("float-id.json", '{"handles": [{"select": {"ids": [2.5]}, "transform": {"translate": [0, 0, 1]}}]}',
+     "must be an integer"),
+    ("radius.json", '{"handles": [{"select": {"sphere": {"center": [1, 0, 0], "radius": "big"}}, '
+                    '"transform": {"translate": [0, 0, 1]}}]}', "sphere radius must be a finite number"),
+    ("count.json", '{"handles": [{"select": {"nearest": {"point": [1, 0, 0], "count": null}}, '
+                   '"transform": {"translate": [0, 0, 1]}}]}', "nearest count must be an integer"),
+    ("angle.json", '{"handles": [{"select": {"ids": [1]}, "transform": {"rotate": {"axis": [1, 0, 0], '
+                   '"angle": "90"}}}]}', "rotate angle (degrees) must be a finite number"),
+])
+def test_hostile_handle_files_are_refused_quickly_and_small(tmp_path, name, text, message):
+    """Each is refused with exit 2 and one line, in a child process limited to 1 GB and 20 s (the
+    alias bomb is 0.5 KB; expanded it would be gigabytes)."""
+    import resource
+    import subprocess
+    import sys
+
+    from conftest import SAMPLES
+
+    spec = tmp_path / name
+    spec.write_text(text)
+    out = tmp_path / "o.obj"
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (1 << 30, 1 << 30))
+
+    r = subprocess.run([sys.executable, "-m", "uvtool", "deform", str(SAMPLES / "bar-straight.obj"), "-o", str(out),
+                        "--handles", str(spec), "-m", "laplacian"], capture_output=True, text=True, timeout=20,
+                       preexec_fn=limit)
+    assert r.returncode == 2, r.stderr
+    assert message in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert not out.exists()

@@ -163,6 +163,33 @@ def _vec(x, name, path, size=3):
     return v
 
 
+def _number(x, name, path):
+    """A finite float from a JSON/YAML number (not a bool, a string or null)."""
+    if isinstance(x, bool) or not isinstance(x, (int, float)) or not np.isfinite(float(x)):
+        raise InputError(f"{name} must be a finite number, got {x!r}", path)
+    return float(x)
+
+
+def _integer(x, name, path):
+    """An int from a JSON/YAML integer (a float only when it is a whole number)."""
+    if isinstance(x, float) and np.isfinite(x) and x == int(x):
+        x = int(x)
+    if isinstance(x, bool) or not isinstance(x, int):
+        raise InputError(f"{name} must be an integer, got {x!r}", path)
+    return x
+
+
+def _ids(arg, n, path):
+    """Vertex ids (unique, sorted) from a list of integers, each checked against n before any
+    array is built (an id of 1e30 is out of range, not an overflow)."""
+    items = arg if isinstance(arg, list) else [arg]
+    ids = [_integer(x, "a vertex id", path) for x in items]
+    bad = [i for i in ids if not 0 <= i < n]
+    if bad:
+        raise InputError(f"vertex id {bad[0]} out of range (the mesh has {n} vertices)", path)
+    return np.unique(np.asarray(ids, dtype=np.int64))
+
+
 def select(V, spec, path=""):
     """Vertex ids (sorted) chosen by one selector (see the module docstring)."""
     if not isinstance(spec, dict) or len(spec) != 1:
@@ -170,14 +197,7 @@ def select(V, spec, path=""):
     (kind, arg), = spec.items()
     n = len(V)
     if kind == "ids":
-        try:
-            ids = np.asarray(arg, dtype=np.int64).reshape(-1)
-        except (TypeError, ValueError):
-            raise InputError(f"ids must be integers, got {arg!r}", path) from None
-        bad = ids[(ids < 0) | (ids >= n)]
-        if len(bad):
-            raise InputError(f"vertex id {int(bad[0])} out of range (the mesh has {n} vertices)", path)
-        return np.unique(ids)
+        return _ids(arg, n, path)
     if kind not in ("box", "sphere", "halfspace", "nearest"):
         raise InputError(f"unknown selector {kind!r} (use ids, box, sphere, halfspace or nearest)", path)
     if not isinstance(arg, dict):
@@ -187,7 +207,7 @@ def select(V, spec, path=""):
         return np.flatnonzero(((V >= lo) & (V <= hi)).all(axis=1))
     if kind == "sphere":
         c = _vec(arg.get("center"), "sphere center", path)
-        r = float(arg.get("radius", -1))
+        r = _number(arg.get("radius"), "sphere radius", path)
         if not r > 0:
             raise InputError("sphere radius must be positive", path)
         return np.flatnonzero(np.linalg.norm(V - c, axis=1) <= r)
@@ -196,7 +216,7 @@ def select(V, spec, path=""):
         return np.flatnonzero((V - p) @ nrm >= 0)
     if kind == "nearest":
         p = _vec(arg.get("point"), "nearest point", path)
-        k = int(arg.get("count", 1))
+        k = _integer(arg.get("count", 1), "nearest count", path)
         if not 1 <= k <= n:
             raise InputError(f"nearest count must be within 1..{n}", path)
         return np.sort(np.argsort(np.linalg.norm(V - p, axis=1), kind="stable")[:k])
@@ -218,12 +238,7 @@ def transform(spec, path=""):
         a = _vec(r.get("axis"), "rotate axis", path)
         if np.linalg.norm(a) == 0:
             raise InputError("rotate axis must not be zero", path)
-        try:
-            ang = float(r.get("angle", np.nan))
-        except (TypeError, ValueError):
-            ang = np.nan
-        if not np.isfinite(ang):
-            raise InputError("rotate angle (degrees) must be a finite number", path)
+        ang = _number(r.get("angle"), "rotate angle (degrees)", path)
         c = _vec(r.get("center", [0, 0, 0]), "rotate center", path)
         return [("rotate", a / np.linalg.norm(a), np.radians(ang), c)]
     if "scale" in spec:

@@ -75,23 +75,67 @@ def _read_sel_def(path):
     return HandleFile(source=path, status=st, matrix=M, status_source=sel)
 
 
+#: largest handle document read (a handle file lists selectors and transforms, not meshes)
+MAX_DOCUMENT_BYTES = 16 << 20
+#: deepest nesting of lists and objects accepted
+MAX_DEPTH = 64
+
+
+def _yaml_loader():
+    """`yaml.SafeLoader` without aliases: an alias is refused where it appears, so that a small
+    file cannot expand into gigabytes (the "billion laughs" of YAML)."""
+    import yaml
+
+    class NoAliasLoader(yaml.SafeLoader):
+        def compose_node(self, parent, index):
+            if self.check_event(yaml.AliasEvent):
+                event = self.peek_event()
+                raise yaml.composer.ComposerError(None, None, "aliases (*name) are not accepted",
+                                                  event.start_mark)
+            return super().compose_node(parent, index)
+
+    return NoAliasLoader
+
+
+def _depth(obj, limit):
+    """Nesting depth of lists and dicts, counted without recursion; stops past `limit`."""
+    stack, deepest = [(obj, 1)], 0
+    while stack:
+        o, d = stack.pop()
+        if isinstance(o, (list, dict)):
+            deepest = max(deepest, d)
+            if deepest > limit:
+                return deepest
+            stack.extend((v, d + 1) for v in (o.values() if isinstance(o, dict) else o))
+    return deepest
+
+
 def _load_document(path):
     try:
+        if os.path.getsize(path) > MAX_DOCUMENT_BYTES:
+            raise InputError(f"handle file is larger than {MAX_DOCUMENT_BYTES >> 20} MB", path)
         with open(path) as fh:
             text = fh.read()
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"cannot read: {exc}", path) from None
-    if extension(path) in (".yaml", ".yml"):
-        import yaml
-
-        try:
-            return yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            raise InputError(f"invalid YAML: {str(exc).splitlines()[0]}", path) from None
     try:
-        return json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"invalid JSON: {exc}", path) from None
+        if extension(path) in (".yaml", ".yml"):
+            import yaml
+
+            try:
+                doc = yaml.load(text, Loader=_yaml_loader())
+            except yaml.YAMLError as exc:
+                raise InputError(f"invalid YAML: {' '.join(str(exc).split())[:200]}", path) from None
+        else:
+            try:
+                doc = json.loads(text)
+            except json.JSONDecodeError as exc:
+                raise InputError(f"invalid JSON: {exc}", path) from None
+    except RecursionError:
+        raise InputError(f"nested more than {MAX_DEPTH} levels deep", path) from None
+    if _depth(doc, MAX_DEPTH) > MAX_DEPTH:
+        raise InputError(f"nested more than {MAX_DEPTH} levels deep", path)
+    return doc
 
 
 def read_handle_file(path):
