@@ -58,10 +58,6 @@ def unwrap(input_path, output, method, atlas, max_stretch, max_charts, resolutio
     """
     from ..jobs.unwrap import unwrap_file
 
-    extras = [e for e in (report, chart_ids, layout, heatmap) if e]
-    if os.path.abspath(output) in {os.path.abspath(e) for e in extras} or \
-            len({os.path.abspath(e) for e in extras}) < len(extras):
-        raise click.UsageError("--report, --chart-ids, --layout, --heatmap and the output must be different files")
     with FaceProgress(click.get_current_context(), f"unwrap {os.path.basename(input_path)}") as progress:
         rep = unwrap_file(input_path, output, method=method, options=given(boundary=boundary, iterations=iterations),
                           report=report, atlas=atlas, max_stretch=max_stretch, max_charts=max_charts,
