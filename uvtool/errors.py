@@ -2,7 +2,7 @@
 
 Exit codes (documented in README):
     0  success
-    1  processing failed (a solver did not converge, an internal error)
+    1  processing failed (a solver did not converge, an output could not be written, an internal error)
     2  usage or input error (bad arguments, unreadable file, invalid or unsupported mesh)
 """
 
@@ -33,5 +33,15 @@ class TopologyError(InputError):
 
 class ProcessingError(UvtoolError):
     """The computation failed on a valid input (e.g. a factorization failed)."""
+
+    exit_code = 1
+
+
+class OutputError(UvtoolError):
+    """An output file could not be written (full disk, file size limit, I/O error).
+
+    Output paths that cannot work at all (missing or read-only folder, equal to an input)
+    are refused before any work as `InputError`; this is a failure during the writing.
+    """
 
     exit_code = 1

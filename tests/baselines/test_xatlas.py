@@ -102,20 +102,22 @@ def test_bad_input():
 
 
 FAKE_TWO_PAGES = """
-import sys, numpy as np
-z = np.load(sys.argv[1]); V, F = z["V"], z["F"]
+import io, sys, numpy as np
+z = np.load(io.BytesIO(sys.stdin.buffer.read())); V, F = z["V"], z["F"]
 uv = (V[:, :2] - V[:, :2].min(0)) / np.ptp(V[:, :2], axis=0)
 page = (np.arange(len(V)) % 2).astype(np.int64)
-np.savez(sys.argv[2], vmapping=np.arange(len(V), dtype=np.uint32), indices=F.astype(np.uint32), uvs=uv.astype(np.float32),
+out = io.BytesIO()
+np.savez(out, vmapping=np.arange(len(V), dtype=np.uint32), indices=F.astype(np.uint32), uvs=uv.astype(np.float32),
          atlas_index=page, chart_index=np.zeros(len(V), dtype=np.int64), chart_count=1, atlas_count=2,
          width=64, height=64, texels_per_unit=1.0, utilization=np.array([0.5, 0.25]), seconds=0.01)
+sys.stdout.buffer.write(out.getvalue())
 """
 
 
 def test_several_atlas_pages_are_reported(monkeypatch):
     # xatlas only makes several pages with a fixed texel density; fake a worker that did
     V, F = grid(2)
-    monkeypatch.setattr(xb, "worker_command", lambda inp, out, *a: [xb.sys.executable, "-c", FAKE_TWO_PAGES, inp, out])
+    monkeypatch.setattr(xb, "worker_command", lambda *a: [xb.sys.executable, "-c", FAKE_TWO_PAGES])
     r = xb.run_xatlas(V, F)
     assert r["atlas_count"] == 2 and r["utilization_per_atlas"] == [0.5, 0.25] and r["utilization"] == 0.5
     assert "2 atlas pages" in r["notes"][0]

@@ -44,7 +44,11 @@ def test_morph_frames_appear_only_with_their_report(tmp_path, capfd, monkeypatch
     code, _, err = run(capfd, "morph", SAMPLES / "bar-straight.obj", SAMPLES / "bar-twisted.obj", "-o",
                        tmp_path / "frames", "--frames", "3", "--report", tmp_path / "r.json")
     assert code == 2 and "simulated failure" in err
-    assert list((tmp_path / "frames").iterdir()) == []
+    assert sorted(p.name for p in tmp_path.iterdir()) == []  # not even the folder it made for the frames
+    (tmp_path / "frames").mkdir()  # a folder that was there stays, empty
+    code, _, err = run(capfd, "morph", SAMPLES / "bar-straight.obj", SAMPLES / "bar-twisted.obj", "-o",
+                       tmp_path / "frames", "--frames", "3", "--report", tmp_path / "r.json")
+    assert code == 2 and list((tmp_path / "frames").iterdir()) == []
 
 
 @pytest.mark.parametrize("args", [

@@ -13,24 +13,24 @@ are kept but their corners belong to no chart and sit at UV (0, 0). UVs are
 xatlas's texel coordinates divided by the atlas width and height.
 """
 
+import io
 import os
 import signal
 import subprocess
 import sys
-import tempfile
 import time
 
 import numpy as np
 
 from ..errors import InputError, ProcessingError
-from .xatlas_worker import EXIT_REJECTED
+from .xatlas_worker import EXIT_REJECTED, PARENT_ENV
 
 _PKG_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
-def worker_command(inp, out, resolution, padding):
-    """The command line of the child process that runs xatlas on IN.npz into OUT.npz."""
-    return [sys.executable, "-m", "uvtool.baselines.xatlas_worker", inp, out,
+def worker_command(resolution, padding):
+    """The command line of the child process that runs xatlas (npz in on stdin, out on stdout)."""
+    return [sys.executable, "-m", "uvtool.baselines.xatlas_worker",
             "--resolution", str(int(resolution)), "--padding", str(int(padding))]
 
 
@@ -54,35 +54,38 @@ def xatlas_available():
 
 
 def _run_worker(V, F, resolution, padding, timeout, path):
-    """Run the worker and return its output arrays; the temporary folder is always removed."""
+    """Run the worker and return its output arrays (through its pipes: no temporary files)."""
     if not xatlas_available():
         raise ProcessingError("the xatlas baseline is not installed (pip install xatlas)", path)
-    with tempfile.TemporaryDirectory(prefix="uvtool-xatlas-") as tmp:
-        inp, out = os.path.join(tmp, "in.npz"), os.path.join(tmp, "out.npz")
-        np.savez(inp, V=V, F=F)
-        env = dict(os.environ)
-        # the child must import this very package, installed or not
-        env["PYTHONPATH"] = os.pathsep.join(p for p in (_PKG_ROOT, env.get("PYTHONPATH")) if p)
+    buf = io.BytesIO()
+    np.savez(buf, V=V, F=F)
+    env = dict(os.environ)
+    # the child must import this very package, installed or not
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (_PKG_ROOT, env.get("PYTHONPATH")) if p)
+    env[PARENT_ENV] = str(os.getpid())
+    try:
+        # (run() kills the child on any exception here, SIGTERM's and Ctrl-C's included)
+        proc = subprocess.run(worker_command(resolution, padding), env=env, input=buf.getvalue(),
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, timeout=timeout)
+    except subprocess.TimeoutExpired:  # run() has killed and reaped the child
+        raise ProcessingError(f"xatlas timed out after {timeout:g} s", path) from None
+    if proc.returncode < 0:
         try:
-            proc = subprocess.run(worker_command(inp, out, resolution, padding), env=env,
-                                  stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                  timeout=timeout)
-        except subprocess.TimeoutExpired:  # run() has killed and reaped the child
-            raise ProcessingError(f"xatlas timed out after {timeout:g} s", path) from None
-        if proc.returncode < 0:
-            try:
-                name = signal.Signals(-proc.returncode).name
-            except ValueError:
-                name = str(-proc.returncode)
-            raise ProcessingError(f"xatlas crashed (signal {name})", path)
-        lines = proc.stderr.decode("utf-8", "replace").strip().splitlines()
-        why = lines[-1][:300] if lines else f"exit status {proc.returncode}"
-        if proc.returncode == EXIT_REJECTED:
-            raise InputError(f"xatlas rejected the mesh: {why}", path)
-        if proc.returncode != 0 or not os.path.exists(out):
-            raise ProcessingError(f"xatlas failed: {why}", path)
-        with np.load(out) as z:
+            name = signal.Signals(-proc.returncode).name
+        except ValueError:
+            name = str(-proc.returncode)
+        raise ProcessingError(f"xatlas crashed (signal {name})", path)
+    lines = proc.stderr.decode("utf-8", "replace").strip().splitlines()
+    why = lines[-1][:300] if lines else f"exit status {proc.returncode}"
+    if proc.returncode == EXIT_REJECTED:
+        raise InputError(f"xatlas rejected the mesh: {why}", path)
+    if proc.returncode != 0 or not proc.stdout:
+        raise ProcessingError(f"xatlas failed: {why}", path)
+    try:
+        with np.load(io.BytesIO(proc.stdout)) as z:
             return {k: z[k] for k in z.files}
+    except (ValueError, OSError, EOFError) as exc:
+        raise ProcessingError(f"xatlas worker output is unreadable: {exc}", path) from None
 
 
 def run_xatlas(V, F, resolution=2048, padding=4, timeout=600, path=None):

@@ -58,6 +58,9 @@ def batch(ctx, command, extra, patterns, manifest, output, jobs, timeout, report
     extra = [a for a in extra if a != "--"] if extra[:1] == ("--",) else list(extra)
     if bool(patterns) == bool(manifest):
         raise click.UsageError("give --glob patterns or a --manifest (one of them)")
+    from ..jobs.report import check_outputs
+
+    check_outputs(report, inputs=[manifest] if manifest else [])  # before any job runs
     takes_input, has_json = _shape(command)
     job_list = (jobs_from_globs(command, patterns, output, extra, prints_json=has_json) if patterns
                 else jobs_from_manifest(command, manifest, extra, takes_input=takes_input, prints_json=has_json))
@@ -71,7 +74,8 @@ def batch(ctx, command, extra, patterns, manifest, output, jobs, timeout, report
         if bar is not None:
             bar.update(1)
         if rec["status"] in ("failed", "timeout"):
-            log.warning("%s: %s", " ".join(rec["inputs"]) or "(no input)", rec.get("error", rec["status"]))
+            status = f"failed ({rec['signal']})" if rec.get("signal") else rec["status"]
+            log.warning("%s: %s: %s", " ".join(rec["inputs"]) or "(no input)", status, rec.get("error", ""))
 
     try:
         records = run_batch(job_list, workers=jobs, timeout=timeout, force=force, progress=progress)

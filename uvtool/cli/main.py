@@ -43,12 +43,21 @@ def cli(ctx, verbose, quiet):
 
 def main(argv=None):
     """Console entry point: run the CLI, mapping every failure to one stderr line and an exit code."""
+    import signal
+
     from ..errors import UvtoolError
+    from ..processes import Terminated, terminate_on_signals
 
     try:
-        rv = cli.main(args=argv, prog_name="uvtool", standalone_mode=False)
+        # SIGINT too: as Terminated, not KeyboardInterrupt, which click turns into a bare Abort
+        with terminate_on_signals((signal.SIGTERM, signal.SIGHUP, signal.SIGINT)):
+            rv = cli.main(args=argv, prog_name="uvtool", standalone_mode=False)
         if isinstance(rv, int) and not isinstance(rv, bool):  # ctx.exit(code) in a command
             return _exit(rv)
+    except Terminated as exc:  # outputs' temporaries and worker pools are gone by now
+        what = "interrupted" if exc.signum == signal.SIGINT else "terminated"
+        click.echo(f"uvtool: {what} ({signal.Signals(exc.signum).name})", err=True)
+        return _exit(exc.exit_code)
     except click.exceptions.Exit as exc:
         return _exit(exc.exit_code)
     except click.UsageError as exc:  # one line, like every other error
@@ -58,7 +67,10 @@ def main(argv=None):
     except click.ClickException as exc:
         click.echo(f"uvtool: error: {exc.format_message()}", err=True)
         return _exit(exc.exit_code)
-    except click.exceptions.Abort:
+    except click.exceptions.Abort as exc:
+        if isinstance(exc.__context__, KeyboardInterrupt):
+            click.echo("uvtool: interrupted", err=True)
+            return _exit(130)
         click.echo("uvtool: aborted", err=True)
         return _exit(1)
     except UvtoolError as exc:

@@ -248,6 +248,9 @@ def transform(spec, path=""):
             sc = np.zeros(3)
         if not (np.isfinite(sc).all() and (sc != 0).all()):
             raise InputError("scale must be a non-zero number or three", path)
+        if not (np.abs(sc) >= 1e-6).all() or not (np.abs(sc) <= 1e6).all():
+            # the same bound as a matrix's (det >= 1e-12 for a uniform scale 1e-4 and up)
+            raise InputError(f"scale {sc.tolist()} is singular or huge (each factor must be within 1e-6 .. 1e6)", path)
         return [("scale", sc, _vec(spec.get("center", [0, 0, 0]), "scale center", path))]
     if "matrix" in spec:
         try:

@@ -11,6 +11,7 @@ import importlib
 _EXPORTS = {
     "IMAGE_FORMATS": "formats", "MESH_READERS": "formats", "MESH_WRITERS": "formats",
     "atomic_path": "atomic", "atomic_write": "atomic", "check_output_path": "atomic",
+    "output_transaction": "atomic",
     "MeshData": "read", "read_mesh": "read",
     "write_json": "write", "write_lines": "write", "write_mesh": "write", "write_obj": "write",
     "write_ply": "write", "write_text": "write",

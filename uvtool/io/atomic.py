@@ -8,19 +8,48 @@ writes appear together, or (on any failure) none of them does.
 import contextlib
 import contextvars
 import os
+import stat
 import tempfile
 
-from ..errors import InputError
+from ..errors import InputError, OutputError
 
 
 def check_output_path(path):
-    """Raise InputError unless `path` can be written: its folder exists and it is not a folder."""
+    """Raise InputError unless `path` can be written: its folder exists (as the system resolves
+    it: ``missing/../x.obj`` has no folder), is writable, and `path` is not a folder."""
     path = os.fspath(path)
+    if path == "":
+        raise InputError("empty output path")
     if os.path.isdir(path):
         raise InputError("output path is a directory", path)
-    folder = os.path.dirname(os.path.abspath(path))
+    # the folder as written, not normalized: the system resolves "missing/.." through "missing"
+    folder = os.path.dirname(path) or os.curdir
     if not os.path.isdir(folder):
         raise InputError("output folder does not exist", path)
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise InputError("output folder is not writable", path)
+    if os.path.lexists(path) and not os.path.isfile(path):
+        raise InputError("output path exists and is not a regular file", path)
+
+
+def _new_file_mode(path):
+    """The mode `path` gets: an existing file's own, else what the umask leaves of 0666."""
+    try:
+        return stat.S_IMODE(os.stat(path).st_mode)
+    except OSError:
+        return 0o666 & ~_umask()
+
+
+def _umask():
+    mask = os.umask(0)  # the only portable way to read it
+    os.umask(mask)
+    return mask
+
+
+def _write_error(exc, path):
+    """A write that failed part-way (full disk, file size limit, I/O error) as one line."""
+    reason = exc.strerror or type(exc).__name__
+    return OutputError(f"cannot write: {reason}", path)
 
 
 @contextlib.contextmanager
@@ -33,22 +62,35 @@ def atomic_path(path, suffix=".tmp"):
     """
     path = os.fspath(path)
     check_output_path(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=suffix, dir=folder)
-    os.close(fd)
+    folder = os.path.dirname(path) or os.curdir
     try:
-        yield tmp
-        _sync(tmp)
-        os.chmod(tmp, 0o644)
+        fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=suffix, dir=folder)
+        os.close(fd)
+    except OSError as exc:
+        raise _write_error(exc, path) from None
+    try:
+        try:
+            yield tmp
+            _sync(tmp)
+            os.chmod(tmp, _new_file_mode(path))
+        except OSError as exc:  # a writer's OSError is about the file it writes
+            raise _write_error(exc, path) from None
         pending = _PENDING.get()
         if pending is None:
-            os.replace(tmp, path)
+            _replace(tmp, path)
         else:
             pending.append((tmp, path))
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
+
+
+def _replace(tmp, path):
+    try:
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise _write_error(exc, path) from None
 
 
 def _sync(path):
@@ -80,8 +122,14 @@ def output_transaction():
                 os.unlink(tmp)
         raise
     _PENDING.reset(token)
-    for tmp, path in pending:
-        os.replace(tmp, path)
+    try:
+        for k, (tmp, path) in enumerate(pending):
+            _replace(tmp, path)
+    except BaseException:
+        for tmp, _ in pending[k:]:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+        raise
 
 
 @contextlib.contextmanager

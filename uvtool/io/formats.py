@@ -1,8 +1,8 @@
 """The table of file formats: which extensions uvtool reads and writes, and with what.
 
-Readers: OBJ by uvtool's own parser (`uvtool.io.obj`), the rest through trimesh (its file
-type name). Mesh writers are a registry keyed by extension (`uvtool.registry`); images go
-through OpenImageIO, 8-bit or float by extension.
+Readers: OBJ and OFF by uvtool's own parsers (`uvtool.io.obj`, `uvtool.io.off`), the rest
+through trimesh (its file type name). Mesh writers are a registry keyed by extension
+(`uvtool.registry`); images go through OpenImageIO, 8-bit or float by extension.
 """
 
 from ..registry import Entry, Registry

@@ -5,11 +5,13 @@ keeps float32 values. A temporary file beside the target is written, then rename
 so a failure never leaves a partial image.
 """
 
+import contextlib
 import os
+import sys
 
 import numpy as np
 
-from ..errors import InputError, ProcessingError
+from ..errors import InputError, OutputError, ProcessingError
 from .formats import IMAGE_FORMATS, extension
 from .atomic import atomic_path, check_output_path
 
@@ -42,7 +44,9 @@ def write_image(path, img):
     InputError
         Unknown extension, missing folder.
     ProcessingError
-        OpenImageIO failed to write.
+        OpenImageIO has no writer for the format.
+    OutputError
+        Writing failed, or the written file does not read back as the whole image.
     """
     import OpenImageIO as oiio
 
@@ -69,7 +73,42 @@ def write_image(path, img):
         ok = out.open(tmp, spec) and out.write_image(data)
         ok = out.close() and ok
         if not ok:
-            raise ProcessingError(f"writing the image failed: {out.geterror() or oiio.geterror()}", path)
+            raise OutputError(f"cannot write the image: {out.geterror() or oiio.geterror()}", path)
+        _check_written(tmp, (h, w, c), path)
+
+
+def _check_written(tmp, shape, path):
+    """Read the written file back: a writer that lost bytes (a full disk it did not report)
+    leaves a file that does not decode to the whole image."""
+    import OpenImageIO as oiio
+
+    if os.path.getsize(tmp) == 0:
+        raise OutputError("cannot write the image: the file came out empty", path)
+    with _quiet_stderr():  # libpng reports a short file on fd 2 itself; the error below says it once
+        inp = oiio.ImageInput.open(tmp)
+        ok = inp is not None
+        if ok:
+            try:
+                spec = inp.spec()
+                ok = (spec.height, spec.width, spec.nchannels) == shape and inp.read_image(oiio.UINT8) is not None
+            finally:
+                inp.close()
+    if not ok:
+        raise OutputError("cannot write the image: the written file does not read back whole", path)
+
+
+@contextlib.contextmanager
+def _quiet_stderr():
+    """File descriptor 2 on /dev/null for the block (C libraries write there directly)."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
 
 
 def read_image(path):

@@ -23,6 +23,11 @@ def _floats(rows, width, what, path):
     return A
 
 
+def _short(i):
+    text = str(i)
+    return text if len(text) <= 24 else text[:10] + "..." + f" ({len(text)} digits)"
+
+
 def read_obj(path):
     """Parse an OBJ file.
 
@@ -66,6 +71,12 @@ def read_obj(path):
                 raise InputError(f"malformed face corner {c!r} on line {lineno}", path) from None
             if a == 0 or t == 0:
                 raise InputError(f"face index 0 on line {lineno} (OBJ indices start at 1)", path)
+            # checked here, as Python ints: an index of 10**30 must not reach numpy
+            if not -n <= a <= n:
+                raise InputError(f"face index {_short(a)} out of range on line {lineno} (vertices: {n})", path)
+            if t is not None and not -k <= t <= k:
+                raise InputError(f"texture coordinate index {_short(t)} out of range on line {lineno} (vt: {k})",
+                                 path)
             vi.append(a - 1 if a > 0 else n + a)
             if t is None:
                 has_uv = False

@@ -9,6 +9,7 @@ import numpy as np
 from ..errors import InputError
 from .formats import MESH_READERS, extension
 from .obj import read_obj
+from .off import read_off
 
 
 @dataclass
@@ -80,8 +81,8 @@ def read_mesh(path, with_uv=False):
     """Read a triangle mesh, keeping its vertex order and count as in the file.
 
     OBJ is parsed by `uvtool.io.obj` (trimesh splits OBJs per material, which
-    reorders and duplicates vertices); the other formats go through trimesh with
-    ``process=False``.
+    reorders and duplicates vertices), OFF by `uvtool.io.off` (which holds the body to
+    the header's counts); the other formats go through trimesh with ``process=False``.
 
     Parameters
     ----------
@@ -98,12 +99,16 @@ def read_mesh(path, with_uv=False):
     ------
     InputError
         Missing, unreadable, empty or malformed file; unknown format; no faces;
-        non-finite coordinates; face indices out of range.
+        non-finite coordinates (or, with `with_uv`, texture coordinates); face indices
+        out of range.
     """
     path = os.fspath(path)
     file_type = _check_file(path)
     if file_type == "obj":
         V, F, UV, FUV = read_obj(path)
+        mesh = None
+    elif file_type == "off":
+        V, F = read_off(path)
         mesh = None
     else:
         # fix_texture=False: trimesh's PLY reader would otherwise drop unreferenced
@@ -134,6 +139,12 @@ def read_mesh(path, with_uv=False):
                 data.UV, data.FUV = _shared_corner_uvs(data.F, corner)
             elif uv is not None and len(uv) == len(V):
                 data.UV, data.FUV = np.asarray(uv, dtype=np.float64), data.F.copy()
+        if data.UV is not None:
+            used = np.unique(data.FUV)
+            bad = ~np.isfinite(data.UV[used]).all(axis=1)
+            if bad.any():
+                raise InputError(f"{int(bad.sum())} texture coordinates used by faces are not finite "
+                                 f"(first: vt {int(used[np.argmax(bad)]) + 1})", path)
     return data
 
 

@@ -8,6 +8,7 @@ outputs are all newer than its inputs is skipped, as make does. Results are repo
 input order, one JSON object per job, whatever the number of workers.
 """
 
+import contextlib
 import glob as globmod
 import json
 import os
@@ -15,6 +16,8 @@ import shlex
 import signal
 import subprocess
 import sys
+import tempfile
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -127,42 +130,113 @@ def up_to_date(job):
     return oldest_out >= newest_in
 
 
-def run_job(job, timeout=None, env=None):
-    """Run one job in its own process group; returns its result record."""
+class _Running:
+    """The jobs' processes now running, so that a signal to `batch` can stop them all."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.procs = {}
+        self.stopping = False
+
+    def add(self, job, proc):
+        with self.lock:
+            if self.stopping:
+                _kill_group(proc.pid, signal.SIGKILL)
+            self.procs[job.index] = (job, proc)
+
+    def remove(self, job):
+        with self.lock:
+            self.procs.pop(job.index, None)
+
+    def stop(self, grace=3.0):
+        """Ask every running job to stop (SIGTERM: it removes its temporaries), then kill what is left."""
+        with self.lock:
+            self.stopping = True
+            running = list(self.procs.values())
+        for _, proc in running:
+            _kill_group(proc.pid, signal.SIGTERM)
+        deadline = time.monotonic() + grace
+        for job, proc in running:
+            try:
+                proc.wait(max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+            _kill_group(proc.pid, signal.SIGKILL)
+            _remove_partial(job)
+
+
+def _kill_group(pgid, sig):
+    with contextlib.suppress(OSError):
+        os.killpg(pgid, sig)
+
+
+def _signal_name(code):
+    try:
+        return signal.Signals(-code).name
+    except ValueError:
+        return f"signal {-code}"
+
+
+def job_command(job):
+    """The job's command line: options first, then ``--`` and the inputs (a file named
+    ``-v.obj`` is an input, not an option)."""
+    n = len(job.inputs)
+    opts = job.args[1 + n:] + (["--json"] if job.prints_json else [])
+    tail = ["--"] + job.inputs if n else []
+    return [sys.executable, "-m", "uvtool", "-q", job.args[0]] + opts + tail
+
+
+def run_job(job, timeout=None, env=None, running=None):
+    """Run one job in its own process group (session); returns its result record.
+
+    The job's output goes to unnamed temporary files, not pipes: the job's end is its own
+    exit, whatever its children do with inherited descriptors; its whole group is then
+    killed, so that nothing it started outlives it.
+    """
     t0 = time.perf_counter()
-    cmd = [sys.executable, "-m", "uvtool", "-q"] + job.args + (["--json"] if job.prints_json else [])
     rec = {"index": job.index, "command": job.args[0], "inputs": job.inputs, "outputs": job.outputs,
            "args": job.args[1:]}
-    try:
-        for o in job.outputs:  # pipelines expect `mkdir -p` of the output folders
-            os.makedirs(os.path.dirname(os.path.abspath(o)), exist_ok=True)
-        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
-                                start_new_session=True, text=True)
-    except OSError as exc:
-        return dict(rec, status="failed", exit_code=None, error=f"could not start: {exc}", seconds=0.0)
-    try:
-        out, err = proc.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
+    running = running or _Running()
+    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
         try:
-            os.killpg(proc.pid, signal.SIGKILL)
-        except OSError:
-            pass
-        proc.communicate()
-        _remove_partial(job)
-        return dict(rec, status="timeout", exit_code=None, error=f"timed out after {timeout:g} s",
-                    seconds=round(time.perf_counter() - t0, 3))
-    code = proc.returncode
-    lines = [ln for ln in err.splitlines() if ln.strip()]
-    rec.update(exit_code=code, seconds=round(time.perf_counter() - t0, 3))
+            for o in job.outputs:  # pipelines expect `mkdir -p` of the output folders
+                os.makedirs(os.path.dirname(os.path.abspath(o)), exist_ok=True)
+            proc = subprocess.Popen(job_command(job), stdin=subprocess.DEVNULL, stdout=out, stderr=err, env=env,
+                                    start_new_session=True, text=True)
+        except OSError as exc:
+            return dict(rec, status="failed", exit_code=None, error=f"could not start: {exc}", seconds=0.0)
+        running.add(job, proc)
+        try:
+            try:
+                code = proc.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                code = None
+            _kill_group(proc.pid, signal.SIGKILL)  # the job's leftovers (none, normally)
+            if code is None:
+                proc.wait()
+        finally:
+            running.remove(job)
+        seconds = round(time.perf_counter() - t0, 3)
+        if code is None:
+            _remove_partial(job)
+            return dict(rec, status="timeout", exit_code=None, error=f"timed out after {timeout:g} s",
+                        seconds=seconds)
+        out.seek(0)
+        err.seek(0)
+        text, lines = out.read(), [ln for ln in err.read().splitlines() if ln.strip()]
+    rec.update(exit_code=code, seconds=seconds)
     if code == 0:
         rec["status"] = "ok"
         try:
-            rec["report"] = json.loads(out) if out.strip() else None
+            rec["report"] = json.loads(text) if text.strip() else None
         except json.JSONDecodeError:
             rec["report"] = None
+    elif code < 0:  # died by a signal (a crash, the OOM killer): nothing of it can be trusted
+        rec.update(status="failed", signal=_signal_name(code), error=f"killed by {_signal_name(code)}")
+        _remove_partial(job)
     else:
         rec["status"] = "failed"
-        rec["error"] = lines[-1] if lines else (f"killed by signal {-code}" if code < 0 else f"exit code {code}")
+        rec["error"] = lines[-1] if lines else f"exit code {code}"
     return rec
 
 
@@ -180,7 +254,11 @@ def _remove_partial(job):
 
 
 def run_batch(jobs, workers=1, timeout=None, force=False, progress=None):
-    """Run jobs with `workers` processes at a time; returns the records in job order."""
+    """Run jobs with `workers` processes at a time; returns the records in job order.
+
+    An exception in the caller's thread while jobs run (SIGTERM, Ctrl-C) stops every running
+    job and its group, removes their temporaries and propagates.
+    """
     env = dict(os.environ)
     if workers > 1:
         env.setdefault("UVTOOL_WORKERS", "1")  # no nested parallelism: the jobs share the cores
@@ -194,11 +272,24 @@ def run_batch(jobs, workers=1, timeout=None, force=False, progress=None):
                 progress(records[j.index])
         else:
             todo.append(j)
-    with ThreadPoolExecutor(max_workers=max(1, int(workers))) as pool:
-        for rec in pool.map(lambda j: run_job(j, timeout, env), todo):
+    running = _Running()
+
+    def one(job):
+        if running.stopping:
+            return None
+        return run_job(job, timeout, env, running)
+
+    pool = ThreadPoolExecutor(max_workers=max(1, int(workers)))
+    try:
+        for rec in pool.map(one, todo):
             records[rec["index"]] = rec
             if progress:
                 progress(rec)
+    except BaseException:
+        running.stop()
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
     return records
 
 

@@ -1,11 +1,12 @@
 """`uvtool morph` on files: read the keys, make the frames, write them and a report."""
 
+import contextlib
 import os
 
 import numpy as np
 
-from ..errors import InputError, ProcessingError
-from ..io import read_mesh
+from ..errors import InputError, OutputError, ProcessingError
+from ..io import output_transaction, read_mesh
 from ..geometry.measures import signed_volume, surface_area
 from ..morph.common import check_keys, check_weights, frame_times, path_weights
 from ..morph.registry import MORPH_METHODS
@@ -57,7 +58,9 @@ def morph_files(inputs, outdir, frames=None, times=None, weights=None, method=No
     options : dict, optional
         Method options (declared in its registry entry; `shells`: ``lam``, ``iterations``).
 
-    Nothing is written unless every frame was computed; each file is written atomically.
+    Frames are written as they are made, to temporary files renamed into place when every
+    frame and the report succeeded; on failure nothing appears (a folder this call created
+    is removed again).
     """
     clock = Clock()
     method = method or MORPH_METHODS.default
@@ -66,47 +69,65 @@ def morph_files(inputs, outdir, frames=None, times=None, weights=None, method=No
         raise InputError(f"unknown frame format {fmt!r} (use obj or ply)")
     if prefix != os.path.basename(prefix) or not prefix:
         raise InputError(f"frame prefix {prefix!r} must be a plain file name")
-    check_outputs(report, inputs=inputs)
     outdir = os.fspath(outdir)
     if os.path.exists(outdir) and not os.path.isdir(outdir):
         raise InputError("output exists and is not a folder", outdir)
-    parent = os.path.dirname(os.path.abspath(outdir))
+    parent = os.path.dirname(outdir) or os.curdir  # as the system resolves it (no normalizing)
     if not os.path.isdir(parent):
         raise InputError("folder of the output folder does not exist", outdir)
+    plan = _frame_plan(len(inputs), frames, times, weights, path)
+    names = [os.path.join(outdir, f"{prefix}_{i:04d}.{fmt}") for i in range(len(plan))]
+    if os.path.isdir(outdir):
+        check_outputs(*names, report, inputs=inputs)
+    else:
+        check_outputs(report, inputs=inputs)
+        if not os.access(parent, os.W_OK | os.X_OK):
+            raise InputError("folder of the output folder is not writable", outdir)
     meshes = [read_mesh(p, with_uv=(i == 0)) for i, p in enumerate(inputs)]
     check_keys([(m.V, m.F) for m in meshes], [str(p) for p in inputs])
-    plan = _frame_plan(len(meshes), frames, times, weights, path)
     clock.lap("read")
+    created = not os.path.isdir(outdir)
+    if created:
+        try:
+            os.mkdir(outdir)
+        except OSError as exc:
+            raise OutputError(f"cannot create the output folder: {exc.strerror}", outdir) from None
+    try:
+        # frames are written (to temporaries, renamed at the end) as they are made: memory
+        # holds one frame, whatever their number
+        with output_transaction():
+            return _frames(meshes, plan, names, method, path, inputs, outdir, report, options, progress, clock)
+    except BaseException:
+        if created:  # leave no (empty) folder behind
+            with contextlib.suppress(OSError):
+                os.rmdir(outdir)
+        raise
+
+
+def _frames(meshes, plan, names, method, path, inputs, outdir, report, options, progress, clock):
     A = meshes[0]
     model = MORPH_METHODS[method]([m.V for m in meshes], A.F, **(options or {}))
     clock.lap("setup")
     vols = [signed_volume(m.V, A.F) for m in meshes]
     areas = [surface_area(m.V, A.F) for m in meshes]
-    results = []
-    for i, (t, w) in enumerate(plan):
+    keys = " ".join(str(p) for p in inputs)
+    out_frames = []
+    for i, ((t, w), name) in enumerate(zip(plan, names)):
         V, info = model.frame(w)
         if not np.isfinite(V).all():
             raise ProcessingError(f"frame {i} (t = {t}) has non-finite coordinates", inputs[0])
         vol, area = signed_volume(V, A.F), surface_area(V, A.F)
-        results.append((V, {
+        write_mesh_output(name, V, A.F, A.UV, A.FUV, header=file_header(f"morph --method {method}", keys=keys, t=t))
+        out_frames.append({
             "index": i, "t": t, "weights": w.tolist(),
             "volume": vol, "area": area,
             "volume_ratio": [vol / v if v else None for v in vols],
             "area_ratio": [area / a if a else None for a in areas],
-            **info,
-        }))
+            **info, "file": name,
+        })
         if progress is not None:
             progress(i + 1, len(plan))
     clock.lap("frames")
-    names = [os.path.join(outdir, f"{prefix}_{rec['index']:04d}.{fmt}") for _, rec in results]
-    os.makedirs(outdir, exist_ok=True)
-    check_outputs(*names, report, inputs=inputs)
-    keys = " ".join(str(p) for p in inputs)
-    out_frames = []
-    for name, (V, rec) in zip(names, results):
-        write_mesh_output(name, V, A.F, A.UV, A.FUV, header=file_header(f"morph --method {method}", keys=keys, t=rec["t"]))
-        out_frames.append(dict(rec, file=name))
-    clock.lap("write")
     rep = header("morph", method=method, path=path, keys=[str(p) for p in inputs], output=outdir,
                  mesh={"vertices": int(len(A.V)), "faces": int(len(A.F)), "uv": A.UV is not None},
                  key_volumes=vols, key_areas=areas, frames=out_frames)

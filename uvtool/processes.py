@@ -1,0 +1,108 @@
+"""Child processes that die with their parent, and signals that end a command cleanly.
+
+A killed command must take its children with it: a pool worker or the xatlas worker left
+running would hold the caller's pipes open (a `batch` or a CI step then waits forever) and
+burn a core. Linux delivers a chosen signal to a child when its parent dies
+(``prctl(PR_SET_PDEATHSIG)``, set in the child right after the fork); elsewhere, and as a
+second line of defence, a daemon thread in the child polls the parent's pid.
+
+`terminate_on_signals` turns SIGTERM (and SIGHUP) in the main process into `Terminated`, an
+exception that unwinds like Ctrl-C's `KeyboardInterrupt`: output transactions remove their
+temporaries and worker pools are stopped on the way out.
+"""
+
+import contextlib
+import os
+import signal
+import sys
+import threading
+
+#: Seconds between two looks at the parent's pid in the watchdog thread.
+WATCH_PERIOD = 0.5
+_PR_SET_PDEATHSIG = 1
+
+
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP reached the main process (a BaseException, like KeyboardInterrupt).
+
+    Attributes
+    ----------
+    signum : int
+    """
+
+    def __init__(self, signum):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = int(signum)
+
+    @property
+    def exit_code(self):
+        """128 + the signal number, as shells report a process ended by that signal."""
+        return 128 + self.signum
+
+
+def _set_pdeathsig(sig):
+    """Ask Linux to send `sig` to this process when its parent thread exits; False where impossible."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.prctl(_PR_SET_PDEATHSIG, int(sig), 0, 0, 0) == 0
+    except (OSError, AttributeError):
+        return False
+
+
+def _watch(parent):
+    import time
+
+    while True:
+        time.sleep(WATCH_PERIOD)
+        if os.getppid() != parent:  # re-parented: the parent is gone
+            os._exit(128 + signal.SIGKILL)
+
+
+def die_with_parent(parent=None, ignore_interrupt=True):
+    """Make this (child) process end when its parent does; call it first thing in the child.
+
+    Parameters
+    ----------
+    parent : int, optional
+        The parent's pid as the parent saw it before starting this child (a parent that
+        died before the call is then noticed at once). Default: ``os.getppid()`` now.
+    ignore_interrupt : bool
+        Ignore SIGINT: Ctrl-C reaches the whole foreground process group, and the parent,
+        not each worker, handles it (stops the pool, one message, exit 130).
+    """
+    parent = os.getppid() if parent is None else int(parent)
+    if ignore_interrupt:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # a forked worker must not inherit the parent's handler
+    _set_pdeathsig(signal.SIGKILL)
+    if os.getppid() != parent:
+        os._exit(128 + signal.SIGKILL)
+    threading.Thread(target=_watch, args=(parent,), daemon=True, name="uvtool-parent-watch").start()
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated(signum)
+
+
+@contextlib.contextmanager
+def terminate_on_signals(signals=(signal.SIGTERM, signal.SIGHUP)):
+    """Within the block, `signals` raise `Terminated` in the main thread (elsewhere: no change).
+
+    The previous handlers come back at the end of the block.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = {}
+    for s in signals:
+        with contextlib.suppress(ValueError, OSError):
+            old[s] = signal.signal(s, _raise_terminated)
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
