@@ -104,3 +104,24 @@ def test_ply_atlas_uvs_read_back_per_corner_with_charts(tmp_path):
     assert np.allclose(a.UV[a.FUV], b.UV[b.FUV], atol=1e-6)  # float32 in the PLY
     la, lb = chart_labels(a.FUV), chart_labels(b.FUV)
     assert la.max() > 0 and np.array_equal(la, lb)
+
+
+@pytest.mark.parametrize("corner, message", [
+    ("1" * 31, r"face index 1111111111\.\.\. \(31 digits\) out of range on line 4"),
+    ("-4", "face index -4 out of range on line 4"),
+    ("2/" + "9" * 40, r"texture coordinate index 9999999999\.\.\. \(40 digits\) out of range"),
+])
+def test_obj_indices_are_checked_before_any_array(tmp_path, corner, message):
+    """10**30 must be an input error with the line, not an integer overflow."""
+    p = tmp_path / "big.obj"
+    p.write_text(f"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 {corner}\nvt 0 0\n")
+    with pytest.raises(InputError, match=message):
+        read_mesh(p)
+
+
+def test_non_finite_texture_coordinates_are_refused_where_uvs_are_read(tmp_path):
+    p = tmp_path / "nan.obj"
+    p.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt nan 0\nvt 1 0\nvt 0 1\nvt inf 1\nf 1/2 2/2 3/3\nf 2/2 4/4 3/3\n")
+    assert read_mesh(p).F.shape == (2, 3)  # geometry alone is fine
+    with pytest.raises(InputError, match=r"1 texture coordinates used by faces are not finite \(first: vt 4\)"):
+        read_mesh(p, with_uv=True)

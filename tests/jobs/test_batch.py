@@ -139,3 +139,21 @@ def test_example_makefile_over_the_dirty_meshes_fails_only_where_expected(tmp_pa
     assert res.returncode != 0 and sorted(set(names) - set(made)) == ["xatlas-zero_area_face"], res.stderr[-2000:]
     assert "xatlas-zero_area_face.obj: no usable faces" in res.stderr
     assert not list(out.glob(".*"))  # no temporary file left by the failed rule
+
+
+def test_an_input_named_like_an_option_is_an_input(capfd, tmp_path):
+    """A file called ``-v.obj`` reaches its job after ``--``, not as ``-v``."""
+    from uvtool.jobs.batch import Job, job_command
+
+    d = tmp_path / "in"
+    d.mkdir()
+    (d / "-v.obj").write_bytes((ROOT / "sample_meshes" / "planar-disk.obj").read_bytes())
+    cmd = job_command(Job(0, ["-v.obj"], ["o.obj"], ["unwrap", "-v.obj", "-o", "o.obj"]))
+    assert cmd[-2:] == ["--", "-v.obj"] and cmd[cmd.index("unwrap") + 1:-2] == ["-o", "o.obj", "--json"]
+    rep = tmp_path / "r.jsonl"
+    code, _, err = run(capfd, "batch", "unwrap", "-g", str(d / "*.obj"), "-o", str(tmp_path / "out" / "{stem}.obj"),
+                       "--report", rep)
+    assert code == 0, err
+    rec = json.loads(rep.read_text().splitlines()[0])
+    assert rec["status"] == "ok" and rec["report"]["input"].endswith("-v.obj")
+    assert (tmp_path / "out" / "-v.obj").exists()
