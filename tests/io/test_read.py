@@ -125,3 +125,37 @@ def test_non_finite_texture_coordinates_are_refused_where_uvs_are_read(tmp_path)
     assert read_mesh(p).F.shape == (2, 3)  # geometry alone is fine
     with pytest.raises(InputError, match=r"1 texture coordinates used by faces are not finite \(first: vt 4\)"):
         read_mesh(p, with_uv=True)
+
+
+@pytest.mark.parametrize("form", ["{a}", "{a}/{t}", "{a}//{a}", "{a}/{t}/{a}", "mixed", "quads", "negative"])
+def test_obj_fast_path_reads_what_the_per_line_parser_reads(tmp_path, monkeypatch, form):
+    """The one-call parse of uniform triangle files and the careful per-line parser agree;
+    files that are not uniform (mixed corner forms, quads) fall back to the latter."""
+    import uvtool.io.obj as obj
+
+    rng = np.random.default_rng(1)
+    n, k, m = 40, 30, 60
+    F = rng.integers(0, n, (m, 3)) + 1
+    T = rng.integers(0, k, (m, 3)) + 1
+    rows = [f"v {x!r} {y!r} {z!r}" for x, y, z in rng.normal(size=(n, 3)).tolist()]
+    rows += [f"vt {u!r} {v!r}" for u, v in rng.random((k, 2)).tolist()]
+    forms = ["{a}", "{a}/{t}", "{a}//{a}", "{a}/{t}/{a}"]
+    for i, (f, t) in enumerate(zip(F, T)):
+        if form == "mixed":  # one slash in total per corner on average, but not on every corner
+            c = [forms[0].format(a=f[0], t=t[0]), forms[1].format(a=f[1], t=t[1]), forms[3].format(a=f[2], t=t[2])]
+        elif form == "negative":
+            c = [str(a - n - 1) for a in f]
+        else:
+            c = [(form if form != "quads" else "{a}").format(a=a, t=b) for a, b in zip(f, t)]
+        if form == "quads" and i % 2:
+            c.append(str(F[i - 1][0]))
+        rows.append("f " + " ".join(c))
+    p = tmp_path / "m.obj"
+    p.write_text("\n".join(rows) + "\n")
+    fast = obj.read_obj(p)
+    used = obj._fast_faces([r for r in rows if r.startswith("f ")], n, k) is not None
+    assert used == (form in forms or form == "negative")
+    monkeypatch.setattr(obj, "_fast_faces", lambda *a: None)
+    slow = obj.read_obj(p)
+    for a, b in zip(fast, slow):
+        assert (a is None and b is None) or np.array_equal(a, b)

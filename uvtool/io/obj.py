@@ -8,12 +8,19 @@ UVs `stats` must measure, so OBJ geometry is read here: ``v`` in file order,
 1-based or negative indices, polygons fan-triangulated.
 """
 
+import re
+import warnings
+
 import numpy as np
 
 from ..errors import InputError
 
 
 def _floats(rows, width, what, path):
+    # one C parse of all rows (the keyword is the only letter run in them: blanked out)
+    A = _fast_numbers("\n".join(rows).replace(what, " "), len(rows), width, np.float64)
+    if A is not None:
+        return A
     try:
         A = np.array([r.split()[1:width + 1] for r in rows], dtype=np.float64)
     except ValueError:
@@ -21,6 +28,58 @@ def _floats(rows, width, what, path):
     if A.ndim != 2 or A.shape[1] != width:
         raise InputError(f"malformed {what} line (expected {width} numbers)", path)
     return A
+
+
+def _fast_numbers(text, rows, width, dtype):
+    """The numbers in `text` as a ``(rows, width)`` array, parsed in one C call; None when
+    they are not exactly that many (extra values, a malformed number): the careful per-line
+    parser then says what is wrong."""
+    if not rows:
+        return None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a short parse is detected by the count
+        A = np.fromstring(text, dtype=dtype, sep=" ")
+    if A.size != width * rows:
+        return None
+    return A.reshape(rows, width)
+
+
+def _fast_faces(f_rows, n, k):
+    """Triangles and their vt indices from face lines that are all triangles written the same
+    way (``a``, ``a/t``, ``a//c`` or ``a/t/c``), in one C call; None otherwise."""
+    m = len(f_rows)
+    tokens = "\n".join(f_rows).split()
+    # 'f' starts every line and nothing else: 4 m tokens with an 'f' every 4th is 3 corners a line
+    if len(tokens) != 4 * m or tokens[::4].count("f") != m:
+        return None
+    del tokens[::4]
+    if max(map(len, tokens)) > 18:
+        return None  # an integer that may not fit int64: the per-line parser reports it
+    joined = " ".join(tokens)
+    form = tokens[0].count("/"), "//" in tokens[0]
+    # with at most 2 slashes a corner, these totals mean every corner is written like the first
+    # (for one slash a corner, no corner may have two)
+    if joined.count("/") != 3 * m * form[0] or joined.count("//") != 3 * m * form[1] \
+            or (form[0] == 1 and _TWO_SLASHES.search(joined)):
+        return None
+    per = 1 + form[0] - form[1]  # numbers per corner
+    A = _fast_numbers(joined.replace("/", " "), m, 3 * per, np.int64)
+    if A is None:
+        return None
+    A = A.reshape(m, 3, per)
+    Fi = A[:, :, 0]
+    T = A[:, :, 1] if form[0] >= 1 and not form[1] else None
+    if (Fi == 0).any() or (Fi < -n).any() or (Fi > n).any():
+        return None  # the per-line parser names the line
+    if T is not None and ((T == 0).any() or (T < -k).any() or (T > k).any()):
+        return None
+    Fi = np.where(Fi > 0, Fi - 1, Fi + n)
+    if T is not None:
+        T = np.where(T > 0, T - 1, T + k)
+    return Fi, T
+
+
+_TWO_SLASHES = re.compile(r"/[^\s/]*/")
 
 
 def _short(i):
@@ -43,22 +102,24 @@ def read_obj(path):
         text = fh.read().decode("utf-8", errors="replace")
     # a trailing backslash continues a statement on the next line
     text = text.replace("\\\r\n", " ").replace("\\\n", " ")
-    v_rows, vt_rows, faces = [], [], []
-    for lineno, line in enumerate(text.splitlines(), 1):
-        if line.startswith("v "):
-            v_rows.append(line)
-        elif line.startswith("vt "):
-            vt_rows.append(line)
-        elif line.startswith("f "):
-            faces.append((lineno, line.split()[1:]))
-    if not faces:
+    lines = text.splitlines()
+    v_rows = [ln for ln in lines if ln.startswith("v ")]
+    vt_rows = [ln for ln in lines if ln.startswith("vt ")]
+    f_rows = [ln for ln in lines if ln.startswith("f ")]
+    if not f_rows:
         raise InputError("no faces in file", path)
     V = _floats(v_rows, 3, "v", path) if v_rows else np.zeros((0, 3))
     UV = _floats(vt_rows, 2, "vt", path) if vt_rows else None
     n, k = len(V), 0 if UV is None else len(UV)
+    fast = _fast_faces(f_rows, n, k)
+    if fast is not None:
+        F, T = fast
+        return V, F, (UV if T is not None and UV is not None else None), (T if UV is not None else None)
+    faces = [(lineno, ln) for lineno, ln in enumerate(lines, 1) if ln.startswith("f ")]
     tris, tuv = [], []
     has_uv = UV is not None
-    for lineno, corners in faces:
+    for lineno, line in faces:
+        corners = line.split()[1:]
         if len(corners) < 3:
             raise InputError(f"face with fewer than 3 corners on line {lineno}", path)
         vi, ti = [], []
