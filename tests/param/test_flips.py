@@ -63,18 +63,22 @@ def test_fixed_boundary_maps_are_injective(path, method, boundary):
 
 @pytest.mark.parametrize("path", DISKS)
 def test_slim_on_real_disks(path):
-    """SLIM, 10 iterations, on every one-loop disk: 0 flips, energy strictly decreasing at every accepted step."""
+    """SLIM, 10 iterations, on every one-loop disk: 0 flips, energy strictly decreasing at every
+    accepted step (none may be left when the LSCM start is already all but isometric)."""
+    from uvtool.param.slim import LSCM_START
+
     V, F = one_loop_disk(path)
     info = {}
     UV = slim(V, F, iterations=10, info=info)
     m = distortion_metrics(V, F, UV)
     assert m["flipped"] == 0
     assert m["degenerate_uv"] == 0
+    assert m["boundary_self_intersections"] == 0
     energy = np.asarray(info["energy"])
-    assert 1 <= info["iterations"] <= 10 and len(energy) == info["iterations"] + 1
+    assert info["iterations"] <= 10 and len(energy) == info["iterations"] + 1
+    assert info["iterations"] >= 1 or energy[0] <= 4 * LSCM_START
     assert np.all(np.isfinite(energy))
     assert np.all(np.diff(energy) < 0)
-    assert energy[-1] < energy[0]
     assert energy[-1] >= 4 - 1e-9  # the symmetric Dirichlet energy is >= 4 (isometry)
 
 

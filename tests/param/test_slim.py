@@ -23,3 +23,24 @@ def test_slim_exact_and_block_solves_reach_the_same_energy():
     slim(V, F, iterations=200, tol=1e-10, info=ia, solve="exact")
     slim(V, F, iterations=200, tol=1e-10, info=ib, solve="block")
     assert abs(ia["energy"][-1] - ib["energy"][-1]) < 1e-4 * ia["energy"][-1]
+
+
+def test_start_map_is_lscm_on_developable_disks_and_tutte_elsewhere():
+    """A cylinder patch unrolls isometrically (LSCM: edge lengths kept); a bumpy disk is far from
+    developable, so the start is Tutte's (boundary on a circle)."""
+    import numpy as np
+
+    from uvtool.param.slim import start_map
+    from uvtool.topology import boundary_loops
+
+    V, F = synthetic.cylinder_patch(30, 20)
+    UV = start_map(V, F)
+    E = np.r_[F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]
+    ratio = np.linalg.norm(UV[E[:, 0]] - UV[E[:, 1]], axis=1) / np.linalg.norm(V[E[:, 0]] - V[E[:, 1]], axis=1)
+    assert np.allclose(ratio, 1.0, atol=1e-3)
+
+    V, F = synthetic.bumpy_disk(rings=12, height=0.6)
+    UV = start_map(V, F)
+    b = boundary_loops(F)[0]
+    r = np.linalg.norm(UV[b], axis=1)  # the circle is centred at the origin
+    assert np.ptp(r) < 1e-6 * r.mean()

@@ -6,10 +6,9 @@ map, which Sander et al. 2001 measure, has singular values ``1/s2 >= 1/s1``.
 """
 
 import numpy as np
-from scipy.spatial import cKDTree
-
 from ..geometry import local_gradients, singular_values_2x2
 from ..geometry.measures import doublearea, signed_doublearea_2d, unit_box
+from ..geometry.segments import edge_crossings, segments_intersect  # noqa: F401 (segments_intersect: re-exported)
 from ..topology import boundary_edges
 
 
@@ -39,24 +38,6 @@ def face_singular_values(V, F, UV, FUV=None):
     return s1, s2, area
 
 
-def segments_intersect(p1, p2, q1, q2):
-    """Proper or touching intersection test of segment pairs, vectorized."""
-
-    def orient(a, b, c):
-        return np.sign((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
-
-    d1, d2 = orient(q1, q2, p1), orient(q1, q2, p2)
-    d3, d4 = orient(p1, p2, q1), orient(p1, p2, q2)
-    proper = (d1 * d2 < 0) & (d3 * d4 < 0)
-    colinear = (d1 == 0) & (d2 == 0) & (d3 == 0) & (d4 == 0)
-    if colinear.any():
-        lo = np.minimum(p1, p2)
-        hi = np.maximum(p1, p2)
-        qlo = np.minimum(q1, q2)
-        qhi = np.maximum(q1, q2)
-        overlap = np.all((lo <= qhi) & (qlo <= hi), axis=1)
-        proper |= colinear & overlap
-    return proper
 
 
 def boundary_self_intersections(UV, FUV, weld=True):
@@ -67,24 +48,13 @@ def boundary_self_intersections(UV, FUV, weld=True):
     duplicate vt, e.g. where only normals differ), so coincident copies of an edge
     are not counted as crossing. Candidate pairs come from a k-d tree on edge
     midpoints: two segments that meet have midpoints no farther apart than the
-    longest edge. ``weld=False`` skips the merge (a chart's own map has no copies).
+    longest edge (`uvtool.geometry.segments.edge_crossings`). ``weld=False`` skips the
+    merge (a chart's own map has no copies).
     """
     if weld:
         UV, ids = np.unique(UV, axis=0, return_inverse=True)
         FUV = ids.ravel()[FUV]
-    E = boundary_edges(FUV)
-    if len(E) < 3:
-        return 0
-    P, Q = UV[E[:, 0]], UV[E[:, 1]]
-    mid = 0.5 * (P + Q)
-    r = float(np.max(np.linalg.norm(Q - P, axis=1)))
-    pairs = cKDTree(mid).query_pairs(r * (1 + 1e-9), output_type="ndarray")
-    if len(pairs) == 0:
-        return 0
-    i, j = pairs[:, 0], pairs[:, 1]
-    share = (E[i, 0] == E[j, 0]) | (E[i, 0] == E[j, 1]) | (E[i, 1] == E[j, 0]) | (E[i, 1] == E[j, 1])
-    i, j = i[~share], j[~share]
-    return int(np.sum(segments_intersect(P[i], Q[i], P[j], Q[j])))
+    return edge_crossings(UV, boundary_edges(FUV))
 
 
 def _sq(x):

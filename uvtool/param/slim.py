@@ -9,8 +9,12 @@ import scipy.sparse as sp
 
 from ..geometry import jacobians, local_gradients, svd_2x2
 from ..geometry.jacobian import gram
+from ..errors import UvtoolError
 from ..geometry.measures import signed_doublearea_2d
+from ..geometry.segments import edge_crossings
 from ..solvers import SPDSolver, TripletPattern
+from ..topology import boundary_edges
+from .lscm import lscm
 from .tutte import tutte
 
 
@@ -195,11 +199,58 @@ class _Exact:
         return self.f.solve(r)
 
 
+#: the LSCM start is taken when flip-free, with a simple boundary, and with a symmetric
+#: Dirichlet energy at most this factor above an isometry's (4): there SLIM has (almost)
+#: nothing left to do, while from Tutte's circle it needs several iterations (a 200k-face
+#: grid: 7 iterations from Tutte, 1 from LSCM, the same final energy)
+LSCM_START = 1.01
+
+
+def start_map(V, F, G=None, A=None):
+    """SLIM's starting map: the least squares conformal map if it is nearly isometric and
+    bijective, else the Tutte embedding on a circle; scaled to the surface area.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+        A disk.
+    G, A : optional
+        `uvtool.geometry.local_gradients` of the mesh, if already computed.
+
+    Returns
+    -------
+    UV : (n, 2) float64
+        Flip-free.
+    """
+    if G is None or A is None:
+        G, A = local_gradients(V, F)
+    try:
+        L = lscm(V, F)
+    except (ValueError, np.linalg.LinAlgError, UvtoolError):
+        L = None
+    if L is not None and np.isfinite(L).all():
+        a = signed_doublearea_2d(L, F)
+        if a.sum() < 0:  # LSCM's orientation is arbitrary
+            L[:, 0] = -L[:, 0]
+            a = -a
+        if (a > 0).all():
+            L *= np.sqrt(A.sum() / (0.5 * a.sum()))
+            _, s, _ = svd_2x2(jacobians(G, L, F))
+            if symmetric_dirichlet(s[:, 0], s[:, 1], A) <= 4 * LSCM_START and \
+                    edge_crossings(L, boundary_edges(F)) == 0:
+                return L
+    UV = tutte(V, F)
+    return UV * np.sqrt(A.sum() / (0.5 * signed_doublearea_2d(UV, F).sum()))
+
+
 def slim(V, F, iterations=30, tol=1e-5, init=None, info=None, solve="block", inner=3):
     """Minimize the symmetric Dirichlet energy without ever flipping a triangle.
 
-    Starts from the Tutte embedding on a circle (bijective), scaled to the surface
-    area. Each iteration builds SLIM's reweighted least-squares proxy, whose
+    Starts from the least squares conformal map when it is already close to an
+    isometry and bijective (developable and nearly developable disks: a grid, a
+    cylinder patch, a CAD face; `LSCM_START`), else from the Tutte embedding on a
+    circle (always bijective); either scaled to the surface area. Each iteration builds SLIM's reweighted least-squares proxy, whose
     gradient at the current map is the energy's, and steps towards its
     minimizer: the step never exceeds 0.8 of the first flip (Smith and
     Schaefer's bound) and halves until the energy decreases. So every iterate is
@@ -212,7 +263,7 @@ def slim(V, F, iterations=30, tol=1e-5, init=None, info=None, solve="block", inn
     tol : float
         Stop when the energy drops by less than this fraction.
     init : (n, 2) float64, optional
-        A flip-free starting map (default: scaled Tutte).
+        A flip-free starting map (default: `start_map`).
     info : dict, optional
         Filled with ``energy`` per iteration (the first is the start) and ``iterations``.
     solve : {"block", "exact"}
@@ -229,11 +280,7 @@ def slim(V, F, iterations=30, tol=1e-5, init=None, info=None, solve="block", inn
     """
     n = len(V)
     G, A = local_gradients(V, F)
-    if init is None:
-        UV = tutte(V, F)
-        UV *= np.sqrt(A.sum() / (0.5 * signed_doublearea_2d(UV, F).sum()))
-    else:
-        UV = np.array(init, dtype=np.float64)
+    UV = start_map(V, F, G, A) if init is None else np.array(init, dtype=np.float64)
     U, s, Vt = svd_2x2(jacobians(G, UV, F))
     energy = symmetric_dirichlet(s[:, 0], s[:, 1], A)
     if not np.isfinite(energy):
