@@ -12,6 +12,10 @@ in a subprocess) at resolution 2048 and padding 4 on:
   torus of 1,000,000 faces, and an icosphere of 81,920 faces (xatlas
   crashes on it);
 
+- with ``--soups 1000,5000,...``: triangle soups (m separate triangles, centres uniform in
+  [0, 10]^3, corners centre + N(0, 0.05), seed 0: the reproducer of the soup issue), every
+  triangle its own chart (uvtool's row packer from 1000 charts on);
+
 and prints the compare table, then a summary of the atlas targets:
 speed ratio on meshes over 100k faces, utilization against xatlas, median
 utilization and L2 stretch, chart counts on the scanned meshes.
@@ -20,7 +24,7 @@ utilization and L2 stretch, chart counts on the scanned meshes.
 xatlas: its own call timed inside the worker). Single runs (the big meshes
 take minutes with xatlas). Usage::
 
-    python benchmarks/atlas.py [--only NAME ...] [--no-large] [--atlas] [--json FILE]
+    python benchmarks/atlas.py [--only NAME ...] [--no-large] [--atlas] [--soups SIZES] [--json FILE]
 """
 
 import argparse
@@ -91,6 +95,21 @@ def large_meshes(tmp):
     return out
 
 
+def soup_meshes(tmp, sizes):
+    """Triangle soups of the given sizes written as OBJ into `tmp` (see the module docstring)."""
+    from uvtool.io import write_obj
+
+    out = []
+    for m in sizes:
+        rng = np.random.default_rng(0)
+        C = rng.uniform(0, 10, (m, 3))
+        V = (C[:, None, :] + rng.normal(0, 0.05, (m, 3, 3))).reshape(-1, 3)
+        p = os.path.join(tmp, f"soup-{m}.obj")
+        write_obj(p, V, np.arange(3 * m).reshape(m, 3))
+        out.append(p)
+    return out
+
+
 def faces_of(res):
     return res.get("faces")
 
@@ -131,6 +150,7 @@ def main():
     ap.add_argument("--no-large", action="store_true", help="skip the synthetic large meshes")
     ap.add_argument("--atlas", action="store_true", help="uvtool in atlas mode on disks too")
     ap.add_argument("--xatlas-timeout", type=float, default=900)
+    ap.add_argument("--soups", help="comma-separated sizes of triangle soups to add (e.g. 1000,5000,20000)")
     ap.add_argument("--json", help="write all results as JSON")
     args = ap.parse_args()
     from uvtool.io import read_mesh
@@ -139,6 +159,8 @@ def main():
     results = []
     with tempfile.TemporaryDirectory() as tmp:
         paths = shared_meshes() + ([] if args.no_large else large_meshes(tmp))
+        if args.soups:
+            paths += soup_meshes(tmp, [int(x) for x in args.soups.split(",")])
         if args.only:
             paths = [p for p in paths if any(s in os.path.basename(p) for s in args.only)]
         for p in paths:

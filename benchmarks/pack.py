@@ -8,11 +8,12 @@ centres at R, chart = connected UV component). Median over the meshes at the end
 Second table: xatlas's charts of shared closed meshes (each chart rescaled to its 3D area,
 repacked by us; xatlas's own atlas measured on the same pixel grid), synthetic sets
 (random convex polygons, L shapes, rough star shapes, a mix), a round disk, and a large
-set (2000 star charts, 880k faces). Utilization = fraction of pixel centres inside
+set (2000 star charts, 880k faces), and triangle soups of 1k, 5k and 20k charts (the
+isometric flattenings of the soup issue's random triangles). Utilization = fraction of pixel centres inside
 triangles (`atlas_pixel_report`); the padding check must give 0 overlapping pixels.
 
     python benchmarks/pack.py [--resolution 2048] [--padding 4] [--xatlas] [--real-only]
-                              [--strategy grid|skyline] [--large] [--cache DIR]
+                              [--strategy grid|skyline|rows] [--large] [--cache DIR]
 """
 
 import argparse
@@ -62,6 +63,20 @@ def synthetic(kind, n, seed=0):
     }
     kinds = ["convex", "L", "star"] if kind == "mixed" else [kind]
     return [make[kinds[i % len(kinds)]](np.exp(rng.normal(0, 0.6))) for i in range(n)]
+
+
+def soup(m, seed=0):
+    """The charts of a soup of m triangles: centres uniform in [0, 10]^3 (irrelevant to the
+    charts), corners centre + N(0, 0.05), each triangle flattened isometrically, counter-clockwise."""
+    rng = np.random.default_rng(seed)
+    rng.uniform(0, 10, (m, 3))
+    P = rng.normal(0, 0.05, (m, 3, 3))
+    e1, e2 = P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]
+    l1 = np.linalg.norm(e1, axis=1)
+    a = np.sum(e2 * e1, axis=1) / l1
+    b = np.linalg.norm(np.cross(e1, e2), axis=1) / l1
+    F = np.array([[0, 1, 2]])
+    return [(np.array([[0.0, 0.0], [l1[i], 0.0], [a[i], b[i]]]), F) for i in range(m)]
 
 
 def xatlas_charts(path):
@@ -190,7 +205,8 @@ def main():
     ap.add_argument("--padding", type=int, default=4)
     ap.add_argument("--xatlas", action="store_true", help="also measure xatlas's own atlas of each mesh")
     ap.add_argument("--real-only", action="store_true", help="only the table of uvtool's charts")
-    ap.add_argument("--strategy", choices=["grid", "skyline"], help="force a placement strategy (default: by chart count)")
+    ap.add_argument("--strategy", choices=["grid", "skyline", "rows"],
+                    help="force a placement strategy (default: by chart count)")
     ap.add_argument("--cache", default="/tmp/uvtool-pack-charts", help="directory of the cached chart sets")
     ap.add_argument("--large", action="store_true", help="also the large meshes of benchmarks/atlas.py (369k to 1M faces)")
     args = ap.parse_args()
@@ -216,6 +232,8 @@ def main():
     sets.append(("round disk", [disk], ""))
     rng = np.random.default_rng(3)
     sets.append(("2000 stars", [star(rng, np.exp(rng.normal(0, 0.5)), 40, 6, 0.15) for _ in range(2000)], ""))
+    for m in (1000, 5000, 20000):
+        sets.append((f"soup x{m}", soup(m), ""))
     print("| chart set | charts | faces | utilization | xatlas own atlas | overlapping px | time s | scales tried | strategy |")
     print("|---|---|---|---|---|---|---|---|---|")
     for name, charts, xa in sets:

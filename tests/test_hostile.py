@@ -1,7 +1,8 @@
 """Hostile inputs (issue 15), generated here: each is refused or done within 10 s and 500 MB.
 
 Shapes whose cost used to explode (sliver fans, stars, triangle soups) must cost in
-proportion to the work; small files that used to expand (an alias bomb, deep nesting, a
+proportion to the work (a soup of 200k triangles cannot fit a 2048 atlas with padding 4
+at all, and is refused at once with the resolution it needs); small files that used to expand (an alias bomb, deep nesting, a
 face index of 10**30, NaN texture coordinates) must be refused with exit 2 and one line.
 Each case runs `python -m uvtool` in a child process with one thread and one worker, and the
 bounds are on the child's CPU time and peak resident memory (``os.wait4``), which a shared CI
@@ -89,7 +90,12 @@ def _case_files(name, d):
     if name == "star-10000-gon":
         return ["unwrap", write_obj(d / "star.obj", *star_gon(10000)), "-o", d / "out.obj"], 0, None
     if name == "soup-200k":
-        return ["unwrap", write_obj(d / "soup.obj", *soup(200_000)), "-o", d / "out.obj"], 0, None
+        # at 2048 pixels with padding 4 each chart needs 5 x 5 pixels: 167,772 charts at most,
+        # so 200k separate triangles are refused at once, naming the resolution they need
+        return (["unwrap", write_obj(d / "soup.obj", *soup(200_000)), "-o", d / "out.obj"], 2,
+                "raise the resolution (to at least 2")
+    if name == "soup-20k":
+        return ["unwrap", write_obj(d / "soup.obj", *soup(20_000)), "-o", d / "out.obj"], 0, None
     if name == "alias-bomb":
         lines = ["a0: &a0 [1, 1, 1, 1, 1, 1, 1, 1, 1]"]
         lines += [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 9) + "]" for i in range(1, 10)]
@@ -112,7 +118,7 @@ def _case_files(name, d):
     raise KeyError(name)
 
 
-CASES = ["10000-gon", "star-10000-gon", "soup-200k", "alias-bomb", "deep-json-100k", "index-10**30", "nan-uvs-stats"]
+CASES = ["10000-gon", "star-10000-gon", "soup-20k", "soup-200k", "alias-bomb", "deep-json-100k", "index-10**30", "nan-uvs-stats"]
 
 
 @pytest.mark.parametrize("name", CASES)

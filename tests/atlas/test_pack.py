@@ -386,7 +386,7 @@ def test_pack_strategy_by_chart_count(monkeypatch):
 @pytest.mark.parametrize("strategy", STRATEGIES)
 def test_pack_too_many_charts_raise(strategy):
     tri = (np.array([[0.0, 0], [1, 0], [0, 1]]), np.array([[0, 1, 2]]))
-    with pytest.raises(ProcessingError):
+    with pytest.raises(InputError):  # the options cannot work: a usage error
         pack_charts([tri] * 200, resolution=32, padding=4, strategy=strategy)
 
 
@@ -395,7 +395,7 @@ def test_pack_failure_reports_the_requested_padding(strategy):
     """An odd padding is reported as asked, not as the even 2 * ceil(padding / 2) the
     footprints are dilated by: when no scale fits, and when the charts are only points."""
     tri = (np.array([[0.0, 0], [1, 0], [0, 1]]), np.array([[0, 1, 2]]))
-    with pytest.raises(ProcessingError, match=r"with padding 3 at any scale") as e:
+    with pytest.raises(InputError, match=r"with padding 3 at any scale") as e:
         pack_charts([tri] * 200, resolution=32, padding=3, strategy=strategy)
     assert "padding 4" not in str(e.value)
     dot = (np.zeros((3, 2)), np.array([[0, 1, 2]]))  # zero size: the scale does not matter
@@ -574,3 +574,154 @@ def test_pack_fixed_scale_falls_back_to_other_configurations(monkeypatch):
         assert _brute_padding_violations(charts, placed, 256, 2) == []
         _check_rigid(charts, placed, info, 256)
     assert found > 0
+
+
+# ------------------------------------------------------------- very many charts: rows
+def _soup_charts(m, seed=0, scale=1.0):
+    """Isometric flattenings of m random triangles (as a soup's charts), counter-clockwise."""
+    rng = np.random.default_rng(seed)
+    P = rng.normal(0, 0.05, (m, 3, 3)) * scale
+    e1, e2 = P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]
+    l1 = np.linalg.norm(e1, axis=1)
+    a = np.sum(e2 * e1, axis=1) / l1
+    b = np.linalg.norm(np.cross(e1, e2), axis=1) / l1
+    return [(np.array([[0, 0], [l1[i], 0], [a[i], b[i]]]), np.array([[0, 1, 2]])) for i in range(m)]
+
+
+@pytest.mark.parametrize("R,pad,border", [(128, 4, 0), (128, 3, 2), (96, 1, 0), (200, 0, 0)])
+def test_rows_padding_bounds_rigidity_brute_force(R, pad, border):
+    """The row strategy on triangles, polygons, L shapes, tiny and zero-size charts: padding
+    (brute force), bounds, border and rigid motions."""
+    charts = _chart_set(9)[:14] + _soup_charts(30, seed=1)
+    placed, info = pack_charts(charts, resolution=R, padding=pad, border=border, strategy="rows")
+    assert info["strategy"] == "rows" and info["atlas_height_used"] <= R
+    assert _brute_padding_violations(charts, placed, R, pad) == []
+    _check_rigid(charts, placed, info, R)
+    assert _report(charts, placed, R, pad)["out_of_bounds"] == 0
+    off = np.cumsum([0] + [len(p) for p in placed])
+    pix = conservative_pixels(np.concatenate(placed), np.concatenate([f + o for (_, f), o in zip(charts, off)]), R)
+    i, j = pix % R, pix // R
+    assert i.min() >= border and j.min() >= border and i.max() <= R - 1 - border and j.max() <= R - 1 - border
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_rows_on_a_soup_keeps_padding_and_fills_like_the_skyline(seed):
+    """A thousand triangles: no pixel of one within the padding of another's (pixel report),
+    few scale trials, and about the skyline's utilization."""
+    charts = _soup_charts(1000, seed)
+    placed, info = pack_charts(charts, resolution=512, padding=2)
+    assert info["strategy"] == "rows" and info["trials"] <= 3
+    rep = _report(charts, placed, 512, 2)
+    assert rep["overlapping_pixels"] == 0 and rep["out_of_bounds"] == 0
+    _check_rigid(charts[:50], placed[:50], info, 512)
+    sky = pack_charts(charts, resolution=512, padding=2, strategy="skyline")[1]
+    assert info["utilization"] > 0.9 * sky["utilization"]
+
+
+def test_rows_deterministic_and_arrays_match_lists():
+    """The bulk entry point (concatenated arrays) gives what the list one gives, every time."""
+    from uvtool.atlas.pack import ChartArrays, pack_chart_arrays
+
+    charts = _soup_charts(1200, seed=3) + _chart_set(4)
+    placed, info = pack_charts(charts, 1024, 4)
+    again, _ = pack_charts(charts, 1024, 4)
+    assert all(np.array_equal(a, b) for a, b in zip(placed, again))
+    voff = np.r_[0, np.cumsum([len(u) for u, _ in charts])]
+    ca = ChartArrays(np.concatenate([u for u, _ in charts]), np.concatenate([f + o for (_, f), o in zip(charts, voff)]),
+                     voff, np.r_[0, np.cumsum([len(f) for _, f in charts])])
+    UV, info2 = pack_chart_arrays(ca, 1024, 4)
+    assert np.array_equal(UV, np.concatenate(placed)) and info2["texels_per_unit"] == info["texels_per_unit"]
+    with pytest.raises(InputError, match="out of range"):
+        pack_chart_arrays(ChartArrays(ca.UV, ca.F[::-1].copy(), ca.voff, ca.foff), 1024, 4)
+
+
+def test_rows_texels_per_unit_fits_or_says_why():
+    charts = _soup_charts(1000, seed=2)
+    tpu = pack_charts(charts, 512, 2)[1]["texels_per_unit"]
+    placed, info = pack_charts(charts, 512, 2, texels_per_unit=0.9 * tpu)
+    assert info["trials"] == 1 and _report(charts, placed, 512, 2)["overlapping_pixels"] == 0
+    with pytest.raises(ProcessingError, match="do not fit"):
+        pack_charts(charts, 512, 2, texels_per_unit=1.5 * tpu)
+
+
+def test_too_many_charts_fail_at_once_with_the_resolution_needed():
+    """More charts than (2r + 1)^2-pixel footprints can hold: refused before any trial."""
+    tri = (np.array([[0.0, 0], [1, 0], [0, 1]]), np.array([[0, 1, 2]]))
+    n = 36 * 36 // 25 + 1  # more 5 x 5 footprints than a 36 x 36 placement square holds
+    with pytest.raises(InputError, match=r"with padding 4 at any scale: each needs at least 5x5") as e:
+        pack_charts([tri] * n, resolution=32, padding=4, strategy="rows")
+    side = int(str(e.value).split("at least ")[-1].split(")")[0])
+    placed, _ = pack_charts([tri] * n, resolution=side + 8, padding=4, strategy="rows")  # (enough room)
+    assert _report([tri] * n, placed, side + 8, 4)["overlapping_pixels"] == 0
+
+
+def test_turned_profiles_match_the_skyline_turns():
+    """rows.turn_profiles over flat arrays: the columns of skyline._rotated_profile, and row
+    spans that hold every turned covered pixel with the margin."""
+    from uvtool.atlas.pack import rows, skyline
+
+    charts, ch = _footprint_case()
+    s, r = 150.0, 2
+    dims, CP, RP, ncol, nrow = ch.profile_arrays(s, r, 0)
+    for k in range(4):
+        dt, CPt, RPt, nc, nr = rows.turn_profiles(np.full(ch.n, k), dims, CP, RP, ncol, nrow)
+        for c in range(ch.n - 1):  # (the ring is no disk: its profile may miss pixels)
+            W, H = dims[c]
+            bot, top, w, h = skyline._rotated_profile(k, W, H, CP[ncol[c]:ncol[c + 1]], RP[nrow[c]:nrow[c + 1]])
+            assert (w, h) == tuple(dt[c])
+            assert np.array_equal(CPt[nc[c]:nc[c + 1]], np.stack([bot, top], 1))
+            i, j = _covered(ch, charts, c, s, r, dims)
+            ti, tj = [(i, j), (H - 1 - j, i), (W - 1 - i, H - 1 - j), (j, W - 1 - i)][k]
+            rp = RPt[nr[c]:nr[c + 1]]
+            assert (rp[tj, 0] <= ti - r).all() and (rp[tj, 1] >= ti + r).all()
+            cp = CPt[nc[c]:nc[c + 1]]
+            assert (cp[ti, 0] <= tj - r).all() and (cp[ti, 1] >= tj + r).all()
+
+
+def test_chain_states_is_the_cheapest_chain():
+    """The doubling scans pick a cheapest two-state chain (brute force over all 2^n)."""
+    from itertools import product
+
+    from uvtool.atlas.pack.rows import chain_states
+
+    rng = np.random.default_rng(0)
+    for n in (1, 2, 3, 6, 9):
+        M = rng.integers(0, 20, (n, 2, 2)).astype(np.int64)
+        st = chain_states(M)
+        assert st.shape == (n + 1,)
+
+        def cost(s, M=M):
+            return sum(int(M[i, s[i], s[i + 1]]) for i in range(len(M)))
+
+        costs = {s: cost(s) for s in product((0, 1), repeat=n + 1)}
+        best = min(costs.values())
+        opt = [s for s, v in costs.items() if v == best]
+        if len(opt) == 1:  # a unique cheapest chain: the per-element choices are it
+            assert tuple(st) == opt[0]
+        assert cost(st) >= best
+    assert chain_states(np.zeros((0, 2, 2), np.int64)).tolist() == [0]
+
+
+def test_fast_rect_angles_reach_the_least_area():
+    """The vectorized boxes of small charts have the hull calipers' least area."""
+    from uvtool.atlas.pack.footprint import _rect_angle, rect_angles
+
+    rng = np.random.default_rng(1)
+    pts = [rng.normal(size=(k, 2)) * rng.uniform(0.1, 3, 2) for k in (2, 3, 3, 4, 5, 8, 8, 9, 12)]
+    pts.append(np.zeros((3, 2)))  # coincident
+    V = np.concatenate(pts)
+    voff = np.r_[0, np.cumsum([len(p) for p in pts])]
+
+    def area(P, t):
+        c, s = np.cos(t), np.sin(t)
+        Q = P @ np.array([[c, s], [-s, c]])
+        return np.prod(Q.max(0) - Q.min(0))
+
+    fast = rect_angles(V, voff, fast=True)
+    for c, P in enumerate(pts):
+        assert area(P, fast[c]) <= area(P, _rect_angle(P)) * (1 + 1e-9) + 1e-15
+    tri = pts[1]  # a triangle lies on its longest edge
+    Q = tri @ np.array([[np.cos(fast[1]), np.sin(fast[1])], [-np.sin(fast[1]), np.cos(fast[1])]])
+    e = np.roll(tri, -1, 0) - tri
+    longest = int(np.argmax(np.linalg.norm(e, axis=1)))
+    assert np.isclose(Q[longest, 1], Q[(longest + 1) % 3, 1])

@@ -187,3 +187,148 @@ def test_a_mirrored_coarse_start_is_reflected_back(monkeypatch):
     assert len(got.charts) == len(ref.charts)
     for a, b in zip(got.charts, ref.charts):
         assert np.array_equal(a.faces, b.faces) and np.array_equal(a.UV, b.UV)
+
+
+def _soup(m, seed=0):
+    """m disconnected random triangles (the issue's reproducer, at unit size)."""
+    rng = np.random.default_rng(seed)
+    C = rng.uniform(0, 1, (m, 3))
+    V = (C[:, None, :] + rng.normal(0, 0.005, (m, 3, 3))).reshape(-1, 3)
+    return V, np.arange(3 * m).reshape(m, 3)
+
+
+def test_single_triangle_pieces_in_bulk_equal_the_general_path():
+    """The vectorized charts of one-triangle pieces: what disk_faces + flatten_chart give each."""
+    from uvtool.atlas.charts import flatten_chart, local_mesh
+    from uvtool.atlas.pipeline import single_triangle_charts
+
+    V, F = _soup(40, seed=1)
+    F = F.copy()
+    F[::3] = F[::3][:, [2, 0, 1]]  # corners in every order
+    F[1::3] = F[1::3][:, [1, 0, 2]]
+    bulk = single_triangle_charts(V, F, np.arange(len(F)))
+    assert len(bulk) == len(F)
+    for f, c in enumerate(bulk):
+        verts, Fl = local_mesh(F[f:f + 1])
+        Fd = disk_faces(Fl, V[verts])
+        UV, status, stretch = flatten_chart(V[verts], Fd, None)
+        assert status == "ok" and stretch == c.stretch == 1.0
+        assert c.faces.tolist() == [f] and np.array_equal(c.verts, verts) and np.array_equal(c.F, Fd)
+        assert np.allclose(c.UV, UV, rtol=0, atol=1e-15)
+        assert signed_doublearea_2d(c.UV, c.F)[0] > 0
+
+
+def test_chart_list_views_and_order():
+    from uvtool.atlas.pipeline import Chart, ChartList
+
+    a = Chart(np.array([4, 7]), np.array([1, 2, 3, 5]), np.array([[0, 1, 2], [1, 3, 2]]), np.arange(8.0).reshape(4, 2), 1.01)
+    b = Chart(np.array([2]), np.array([0, 6, 9]), np.array([[0, 1, 2]]), np.ones((3, 2)), 1.0)
+    cl = ChartList.concatenate([ChartList.of([a]), ChartList.of([b])])
+    assert len(cl) == 2 and [int(c.faces[0]) for c in cl] == [2, 4]  # by first face
+    got = cl[1]
+    assert np.array_equal(got.faces, a.faces) and np.array_equal(got.F, a.F) and np.array_equal(got.UV, a.UV)
+    assert got.stretch == 1.01 and cl[-1].stretch == 1.01
+    with pytest.raises(IndexError):
+        cl[2]
+    assert len(ChartList.concatenate([])) == 0
+
+
+def test_soup_atlas_one_chart_per_triangle_with_guarantees():
+    """A soup of 1500 triangles: 1500 charts (no solver), the row packer, every guarantee."""
+    V, F = _soup(1500)
+    at = build_atlas(V, F, resolution=1024, padding=4)
+    assert len(at.segmentation.charts) == len(F) and at.pack_info["strategy"] == "rows"
+    assert sorted(at.pack_info) == ["atlas_height_used", "strategy", "texels_per_unit", "trials", "utilization"]
+    assert at.rotations.shape == (len(F),) and at.translations.shape == (len(F), 2)
+    m, _ = _check_atlas(V, F, at, 1024, 4)
+    assert m["charts"] == len(F) and np.array_equal(at.chart, np.arange(len(F)))
+    assert m["stretch_l2"] == pytest.approx(1.0)
+
+
+def test_mixed_mesh_and_soup_and_small_parts():
+    """A torus, a soup and strips of 2-6 triangles in one mesh: checked disks for the torus,
+    one chart per soup triangle, the guarantees everywhere, the same as packing them alone."""
+    Vt, Ft = torus(30, 12)
+    Vs, Fs = _soup(1200, seed=2)
+    parts = []
+    rng = np.random.default_rng(4)
+    for i in range(60):  # strips of k quads' halves, k in 1..3, lifted apart
+        k = int(rng.integers(1, 4))
+        x = np.arange(k + 1, dtype=float)
+        P = np.concatenate([np.stack([x, np.zeros(k + 1), np.zeros(k + 1)], 1),
+                            np.stack([x, np.ones(k + 1), 0.2 * x ** 2], 1)]) * 0.01 + [0, 0, 2 + i * 0.05]
+        Q = [[j, j + 1, k + 2 + j] for j in range(k)] + [[j, k + 2 + j, k + 1 + j] for j in range(k)]
+        parts.append((P, np.array(Q)))
+    V = Vt
+    F = Ft
+    for P, Q in [(Vs, Fs)] + parts:
+        F = np.concatenate([F, Q + len(V)])
+        V = np.concatenate([V, P])
+    at = build_atlas(V, F, resolution=2048, padding=4)
+    m, px = _check_atlas(V, F, at)
+    torus_charts = len(segment(Vt, Ft).charts)
+    assert m["charts"] == torus_charts + len(Fs) + len(parts)
+    assert px["utilization"] > 0.2
+
+
+def _strips(n, seed=0):
+    """n separate bent strips of 2 to 8 triangles (pieces whose glued pairs form a tree)."""
+    rng = np.random.default_rng(seed)
+    V, F = [], []
+    for i in range(n):
+        k = int(rng.integers(1, 5))
+        x = np.arange(k + 1, dtype=float)
+        bend = rng.uniform(-0.5, 0.5)
+        P = np.concatenate([np.stack([x, np.zeros(k + 1), bend * x ** 2], 1),
+                            np.stack([x, np.ones(k + 1), bend * x ** 2 + 0.1], 1)]) * 0.02 + [0, 0, i * 0.1]
+        Q = np.array([[j, j + 1, k + 2 + j] for j in range(k)] + [[j, k + 2 + j, k + 1 + j] for j in range(k)])
+        F.append(Q + sum(len(p) for p in V))
+        V.append(P)
+    return np.concatenate(V), np.concatenate(F)
+
+
+def test_tree_pieces_unfold_in_bulk_like_the_general_path(monkeypatch):
+    """Strips unfold exactly (edge lengths, counter-clockwise, stretch 1) into the charts the
+    general path (ARAP) makes of them: the same faces, vertices and winding."""
+    import uvtool.atlas.pipeline as pl
+
+    V, F = _strips(40)
+    bulk = segment(V, F)
+    monkeypatch.setattr(pl, "TREE_MAX_FACES", 0)
+    general = segment(V, F)
+    assert len(bulk.charts) == len(general.charts) == 40
+    for a, b in zip(bulk.charts, general.charts):
+        assert np.array_equal(a.faces, b.faces) and np.array_equal(a.verts, b.verts) and np.array_equal(a.F, b.F)
+        assert a.stretch == 1.0 and b.stretch < 1.001
+        assert np.all(signed_doublearea_2d(a.UV, a.F) > 0)
+        Vl = V[bulk.pieces.vertex[a.verts]]
+        for k in range(3):
+            i, j = a.F[:, k], a.F[:, (k + 1) % 3]
+            assert np.allclose(np.linalg.norm(a.UV[i] - a.UV[j], axis=1), np.linalg.norm(Vl[i] - Vl[j], axis=1),
+                               rtol=1e-12)
+        d = lambda U: np.linalg.norm(U[:, None] - U[None], axis=2)
+        assert np.allclose(d(a.UV), d(b.UV), rtol=2e-3, atol=1e-6)  # congruent to ARAP's
+    at = build_atlas(V, F, resolution=512, padding=2)
+    _check_atlas(V, F, at, 512, 2)
+
+
+def test_a_tree_piece_whose_unfolding_overlaps_goes_to_the_general_path():
+    """An open fan turning 450 degrees around its apex overlaps itself when unfolded: it is
+    flattened and split by the general path, and every chart passes the checks."""
+    from uvtool.atlas.pipeline import unfolded_tree_charts
+
+    k = 10
+    t = np.radians(45.0) * np.arange(k + 1)
+    V = np.r_[[[0.0, 0, 0]], np.stack([np.cos(t), np.sin(t), 0.05 * np.arange(k + 1)], 1)]
+    F = np.array([[0, 1 + i, 2 + i] for i in range(k)])
+    from uvtool.atlas.preprocess import manifold_pieces
+
+    pc = manifold_pieces(V, F)
+    charts, rejected = unfolded_tree_charts(V[pc.vertex], pc.F, pc.glued, pc.labels, np.arange(k))
+    assert len(charts) == 0 and np.array_equal(np.sort(rejected), np.arange(k))
+    seg = segment(V, F)
+    assert len(seg.charts) >= 2
+    seen = np.sort(np.concatenate([c.faces for c in seg.charts]))
+    assert np.array_equal(seen, np.arange(k))
+    for c in seg.charts:
+        assert np.all(signed_doublearea_2d(c.UV, c.F) > 0)

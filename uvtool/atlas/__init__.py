@@ -4,8 +4,15 @@ The door the jobs use: `build_atlas` (segment, flatten, pack a mesh), `pack_sing
 (one disk's flattening placed like an atlas) and `single_chart_problem` (its checks).
 """
 
-from .pipeline import (CHART_METHOD, CHART_OPTIONS, MAX_STRETCH, Atlas, build_atlas, pack_single_chart,
-                       single_chart_problem)
+from .pipeline import (
+    CHART_METHOD,
+    CHART_OPTIONS,
+    MAX_STRETCH,
+    Atlas,
+    build_atlas,
+    pack_single_chart,
+    single_chart_problem,
+)
 
 __all__ = ["CHART_METHOD", "CHART_OPTIONS", "MAX_STRETCH", "Atlas", "build_atlas", "pack_single_chart",
            "single_chart_problem"]

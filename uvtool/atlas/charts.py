@@ -12,8 +12,8 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from ..errors import ProcessingError
-from ..metrics.distortion import boundary_self_intersections, face_singular_values
 from ..geometry.measures import doublearea, signed_doublearea_2d
+from ..metrics.distortion import boundary_self_intersections, face_singular_values
 from ..topology.edges import directed_edges, unique_edges
 from ..topology.orientation import orient_faces
 
@@ -107,16 +107,36 @@ def _one_simple_loop(B, k):
 
 
 def triangle_chart(V, F):
-    """Isometric UVs of one triangle, counter-clockwise: (3, 2) float64."""
-    p0, p1, p2 = V[F[0]]
-    e1, e2 = p1 - p0, p2 - p0
-    l1 = float(np.linalg.norm(e1))
-    x = e1 / l1
-    a = float(e2 @ x)
-    b = float(np.linalg.norm(e2 - a * x))
+    """Isometric UVs of one triangle, counter-clockwise: (3, 2) float64 (`triangle_charts`)."""
     UV = np.zeros((3, 2))
-    UV[F[0, 1]] = (l1, 0.0)
-    UV[F[0, 2]] = (a, b)
+    UV[F[0]] = triangle_charts(V[F])[0]
+    return UV
+
+
+def triangle_charts(P):
+    """Isometric UVs of many triangles at once, counter-clockwise, no solver needed.
+
+    Corner 0 goes to the origin, corner 1 onto the positive u axis, corner 2 above it.
+
+    Parameters
+    ----------
+    P : (m, 3, 3) float64
+        Corner positions of each triangle (positive area).
+
+    Returns
+    -------
+    (m, 3, 2) float64
+        UV of each corner.
+    """
+    e1, e2 = P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]
+    l1 = np.sqrt((e1 * e1).sum(axis=1))
+    x = e1 / l1[:, None]
+    a = (e2 * x).sum(axis=1)
+    h = e2 - a[:, None] * x
+    UV = np.zeros((len(P), 3, 2))
+    UV[:, 1, 0] = l1
+    UV[:, 2, 0] = a
+    UV[:, 2, 1] = np.sqrt((h * h).sum(axis=1))
     return UV
 
 

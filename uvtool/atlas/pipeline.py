@@ -20,11 +20,12 @@ import numpy as np
 
 from ..geometry.measures import signed_doublearea_2d
 from ..param import get_method
-from .charts import disk_faces, flatten_chart, local_mesh
+from ..processes import die_with_parent
 from . import coarse as _coarse
+from .charts import disk_faces, flatten_chart, local_mesh, triangle_charts
 from .coarse import COARSE_ABOVE, coarse_parts, interpolate_map, simplify
 from .preprocess import manifold_pieces, weld_coincident
-from .segment import dual_graph, bisect
+from .segment import bisect, dual_graph
 
 #: Default bound on each chart's Sander L2 stretch.
 MAX_STRETCH = 1.05
@@ -62,9 +63,234 @@ class Chart:
     stretch: float
 
 
+class ChartList:
+    """Accepted charts stored as concatenated arrays; a sequence of `Chart` views.
+
+    Charts are ordered by their first (lowest) face. Chart ``c`` owns ``faces`` and ``F``
+    rows ``foff[c]:foff[c + 1]``, ``verts`` and ``UV`` rows ``voff[c]:voff[c + 1]``; ``F``
+    indexes the chart's own vertices (0-based per chart). Very many charts (soups) never
+    become one object each unless asked for one.
+
+    Attributes
+    ----------
+    faces : (M,) int64
+    verts : (K,) int64
+    F : (M, 3) int64
+    UV : (K, 2) float64
+    stretch : (n,) float64
+    foff, voff : (n + 1,) int64
+    """
+
+    def __init__(self, faces, verts, F, UV, stretch, foff, voff):
+        self.faces, self.verts, self.F, self.UV = faces, verts, F, UV
+        self.stretch, self.foff, self.voff = stretch, foff, voff
+
+    @classmethod
+    def concatenate(cls, parts):
+        """One list from several (their charts need not be in order), ordered by first face."""
+        parts = [p for p in parts if len(p)]
+        if not parts:
+            z = np.zeros(0, dtype=np.int64)
+            return cls(z, z, np.zeros((0, 3), np.int64), np.zeros((0, 2)), np.zeros(0), np.zeros(1, np.int64),
+                       np.zeros(1, np.int64))
+        nf = np.concatenate([np.diff(p.foff) for p in parts])
+        nv = np.concatenate([np.diff(p.voff) for p in parts])
+        faces = np.concatenate([p.faces for p in parts])
+        verts = np.concatenate([p.verts for p in parts])
+        F = np.concatenate([p.F for p in parts])
+        UV = np.concatenate([p.UV for p in parts])
+        stretch = np.concatenate([p.stretch for p in parts])
+        f0, v0 = np.r_[0, np.cumsum(nf)], np.r_[0, np.cumsum(nv)]
+        perm = np.argsort(faces[f0[:-1]], kind="stable")  # by first face
+        fi, vi = _ranges(f0[:-1][perm], nf[perm]), _ranges(v0[:-1][perm], nv[perm])
+        return cls(faces[fi], verts[vi], F[fi], UV[vi], stretch[perm], np.r_[0, np.cumsum(nf[perm])],
+                   np.r_[0, np.cumsum(nv[perm])])
+
+    @classmethod
+    def of(cls, charts):
+        """From a list of `Chart`."""
+        if not charts:
+            return cls.concatenate([])
+        return cls(np.concatenate([c.faces for c in charts]), np.concatenate([c.verts for c in charts]),
+                   np.concatenate([c.F for c in charts]), np.concatenate([c.UV for c in charts]),
+                   np.array([c.stretch for c in charts], dtype=np.float64),
+                   np.r_[0, np.cumsum([len(c.faces) for c in charts])],
+                   np.r_[0, np.cumsum([len(c.verts) for c in charts])])
+
+    def __len__(self):
+        return len(self.foff) - 1
+
+    def __getitem__(self, c):
+        if not -len(self) <= c < len(self):
+            raise IndexError(c)
+        c %= len(self)
+        f, v = slice(self.foff[c], self.foff[c + 1]), slice(self.voff[c], self.voff[c + 1])
+        return Chart(self.faces[f], self.verts[v], self.F[f], self.UV[v], float(self.stretch[c]))
+
+    def __iter__(self):
+        return (self[c] for c in range(len(self)))
+
+
+def _ranges(start, length):
+    """Concatenated ``arange(start_i, start_i + length_i)``: (sum length,) int64."""
+    first = np.cumsum(length) - length
+    return np.repeat(start - first, length) + np.arange(int(length.sum()))
+
+
+def single_triangle_charts(Vp, Fp, faces):
+    """Charts of pieces that are one triangle each, in bulk: their exact isometric flattening.
+
+    What the general path (`disk_faces`, then `flatten_chart`) gives such a piece: local
+    vertices sorted, the piece's winding, `triangle_chart`'s map, stretch 1.
+
+    Parameters
+    ----------
+    Vp : (n, 3) float64
+    Fp : (m, 3) int64
+        Faces over split vertices, wound per piece.
+    faces : (t,) int64
+        Faces that are a piece alone.
+
+    Returns
+    -------
+    ChartList
+        One chart per face, in the order of `faces`.
+    """
+    T = Fp[faces]
+    order = np.argsort(T, axis=1, kind="stable")  # local ids: the corners' ranks (as `local_mesh`)
+    verts = np.take_along_axis(T, order, axis=1)
+    Fl = np.argsort(order, axis=1)
+    UVc = triangle_charts(Vp[T])  # per corner, in the face's corner order
+    UV = np.zeros_like(UVc)
+    np.put_along_axis(UV, Fl[:, :, None], UVc, axis=1)
+    t = len(faces)
+    return ChartList(np.asarray(faces, dtype=np.int64), verts.reshape(-1), Fl, UV.reshape(-1, 2), np.ones(t),
+                     np.arange(t + 1), 3 * np.arange(t + 1))
+
+
+#: pieces of at most this many faces whose dual graph is a tree are unfolded in bulk
+#: (`unfolded_tree_charts`); their boundary self-intersection test is quadratic per chart
+TREE_MAX_FACES = 16
+
+
+def unfolded_tree_charts(Vp, Fp, glued, labels, faces):
+    """Charts of small pieces whose dual graph is a tree, unfolded isometrically in bulk.
+
+    A piece whose glued face pairs form a tree has no interior vertex (its fans are paths of
+    that tree), so laying each triangle rigidly against its parent across their shared edge,
+    from the piece's first face on, places every vertex once: an exact isometry (stretch 1),
+    wound as the piece (counter-clockwise, no flip). Only a self-overlapping boundary can
+    fail the chart checks: those pieces are returned for the general path.
+
+    Parameters
+    ----------
+    Vp : (n, 3) float64
+    Fp : (m, 3) int64
+        Faces over split vertices, wound consistently per piece.
+    glued : (g, 2) int64
+        Glued face pairs (`Pieces.glued`).
+    labels : (m,) int64
+        Piece of each face.
+    faces : (t,) int64
+        Faces of the pieces to unfold (whole pieces, each a tree of 2 or more faces).
+
+    Returns
+    -------
+    charts : ChartList
+        One chart per piece whose unfolding passed, faces sorted, vertices sorted (as
+        `local_mesh`), the piece's winding.
+    rejected : (r,) int64
+        Faces of the pieces left to the general path (self-overlapping unfoldings).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import breadth_first_order
+
+    from ..metrics.distortion import segments_intersect
+
+    faces = faces[np.argsort(labels[faces], kind="stable")]  # grouped by piece, sorted in each
+    t = len(faces)
+    m = len(Fp)
+    loc = np.full(m, -1, dtype=np.int64)
+    loc[faces] = np.arange(t)
+    ga, gb = loc[glued[:, 0]], loc[glued[:, 1]]
+    keep = (ga >= 0) & (gb >= 0)
+    ga, gb = ga[keep], gb[keep]
+    lab = labels[faces]
+    first = np.r_[True, lab[1:] != lab[:-1]]  # the first face of each piece: its root
+    roots = np.flatnonzero(first)
+    # one breadth-first forest from a virtual root joined to every piece's first face
+    G = coo_matrix((np.ones(len(ga) + len(roots)), (np.r_[ga, np.full(len(roots), t)], np.r_[gb, roots])),
+                   shape=(t + 1, t + 1)).tocsr()
+    _, pred = breadth_first_order(G, t, directed=False, return_predecessors=True)
+    pred = pred[:t].astype(np.int64)
+    depth = np.zeros(t, dtype=np.int64)
+    up = pred.copy()
+    while np.any(up != t):
+        depth += up != t
+        up = np.where(up != t, pred[np.minimum(up, t - 1)], t)
+    T = Fp[faces]
+    U = np.zeros((len(Vp), 2))
+    UVr = triangle_charts(Vp[T[roots]])
+    U[T[roots]] = UVr
+    for d in range(1, int(depth.max(initial=0)) + 1):
+        f = np.flatnonzero(depth == d)
+        p = pred[f]
+        shared = (T[f][:, :, None] == T[p][:, None, :]).any(axis=2)
+        jc = np.argmin(shared, axis=1)  # the corner off the shared edge
+        r = np.arange(len(f))
+        a, b, c = T[f, (jc + 1) % 3], T[f, (jc + 2) % 3], T[f, jc]
+        loc2 = triangle_charts(Vp[np.stack([a, b, c], 1)])  # a at 0, b on +u, c above
+        A, B = U[a], U[b]
+        ang = np.arctan2(B[:, 1] - A[:, 1], B[:, 0] - A[:, 0])
+        cs, sn = np.cos(ang), np.sin(ang)
+        q = loc2[r, 2]
+        U[c] = A + np.stack([cs * q[:, 0] - sn * q[:, 1], sn * q[:, 0] + cs * q[:, 1]], 1)
+    # pieces whose boundary crosses itself go to the general path (it splits them)
+    piece = np.cumsum(first) - 1
+    npc = len(roots)
+    H = np.stack([T, np.roll(T, -1, axis=1)], 2).reshape(-1, 2)
+    hp = np.repeat(piece, 3)
+    nv = len(Vp)
+    key = np.minimum(H[:, 0], H[:, 1]) * nv + np.maximum(H[:, 0], H[:, 1])
+    o = np.argsort(key, kind="stable")
+    ks = key[o]
+    once = np.ones(len(ks), dtype=bool)
+    dup = ks[1:] == ks[:-1]
+    once[1:] &= ~dup
+    once[:-1] &= ~dup
+    E, ep = H[o[once]], hp[o[once]]
+    order = np.argsort(ep, kind="stable")
+    E, ep = E[order], ep[order]
+    nb = np.bincount(ep, minlength=npc)
+    start = np.r_[0, np.cumsum(nb)][:-1]
+    li = np.arange(len(ep)) - start[ep]
+    cnt = nb[ep] - 1 - li  # pairs (i, j > i) within the piece
+    i = np.repeat(np.arange(len(ep)), cnt)
+    j = i + 1 + (np.arange(len(i)) - np.repeat(np.cumsum(cnt) - cnt, cnt))
+    touch = (E[i, 0] == E[j, 0]) | (E[i, 0] == E[j, 1]) | (E[i, 1] == E[j, 0]) | (E[i, 1] == E[j, 1])
+    i, j = i[~touch], j[~touch]
+    bad = np.zeros(npc, dtype=bool)
+    if len(i):
+        hit = segments_intersect(U[E[i, 0]], U[E[i, 1]], U[E[j, 0]], U[E[j, 1]])
+        bad[ep[i[hit]]] = True
+    ok = ~bad[piece]
+    rejected = faces[~ok]
+    # the accepted charts: faces sorted per piece, vertices sorted per piece
+    fo, po, To = faces[ok], piece[ok], T[ok]
+    vkey = np.unique(np.repeat(po, 3) * nv + To.reshape(-1))
+    vpiece, verts = vkey // nv, vkey % nv
+    Fl = np.searchsorted(vkey, np.repeat(po, 3) * nv + To.reshape(-1)).reshape(-1, 3)
+    kept = np.unique(po)
+    foff = np.r_[0, np.cumsum(np.bincount(po, minlength=npc)[kept])]
+    voff = np.r_[0, np.cumsum(np.bincount(vpiece, minlength=npc)[kept])]
+    Fl = Fl - np.repeat(voff[:-1], np.diff(foff))[:, None]
+    charts = ChartList(fo, verts, Fl, U[verts], np.ones(len(kept)), foff, voff)
+    return charts, rejected
+
+
 @dataclass
 class Segmentation:
-    charts: list
+    charts: ChartList
     pieces: object
     stats: dict = field(default_factory=dict)
 
@@ -105,22 +331,35 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
     Returns
     -------
     Segmentation
-        ``charts`` ordered by their first face; ``pieces`` from
+        ``charts`` (`ChartList`) ordered by their first face; ``pieces`` from
         `manifold_pieces`; ``stats`` counts of splits by reason.
     """
     takes_init = "init" in get_method(method).options  # (an unknown name fails here, before any work)
     opts = dict(flatten_options or {})
     if len(F) == 0:
-        return Segmentation(charts=[], pieces=manifold_pieces(V, np.zeros((0, 3), dtype=np.int64)),
-                            stats={"splits": {}})
+        return Segmentation(charts=ChartList.concatenate([]),
+                            pieces=manifold_pieces(V, np.zeros((0, 3), dtype=np.int64)), stats={"splits": {}})
 
     weld = weld_coincident(V)
     pieces = manifold_pieces(V, weld[F])
     Fp = pieces.F
     Vp = V[pieces.vertex]
-    order = np.argsort(pieces.labels, kind="stable")
+    sizes = np.bincount(pieces.labels)
+    # a piece of one triangle is one chart, flattened exactly without a solver: in bulk
+    alone = sizes[pieces.labels] == 1
+    bulk = [single_triangle_charts(Vp, Fp, np.flatnonzero(alone))]
+    # so are small pieces whose glued pairs form a tree (strips, quads): unfolded in bulk
+    pairs = np.bincount(pieces.labels[pieces.glued[:, 0]], minlength=len(sizes)) if len(pieces.glued) else 0
+    tree = (sizes > 1) & (sizes <= TREE_MAX_FACES) & (pairs == sizes - 1)
+    rest = np.flatnonzero(~alone & ~tree[pieces.labels])
+    if tree.any():
+        tc, rejected = unfolded_tree_charts(Vp, Fp, pieces.glued, pieces.labels, np.flatnonzero(tree[pieces.labels]))
+        bulk.append(tc)
+        rest = np.sort(np.r_[rest, rejected])
+    bulk = ChartList.concatenate(bulk)
+    order = rest[np.argsort(pieces.labels[rest], kind="stable")]  # (stable: faces sorted per piece)
     bounds = np.flatnonzero(np.r_[True, np.diff(pieces.labels[order]) != 0, True])
-    piece_faces = [np.sort(order[bounds[i]:bounds[i + 1]]) for i in range(len(bounds) - 1)]
+    piece_faces = [order[bounds[i]:bounds[i + 1]] for i in range(len(bounds) - 1)] if len(order) else []
     pool = _Pool(workers) if _pool is None else _pool
     own_pool = _pool is None
     try:
@@ -150,7 +389,9 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
                 todo.extend((faces[p], None if chart is None else ("coarse",) + chart) for p, chart in parts)
         charts = []
         reasons = {"not_disk": 0, "solver": 0, "flipped": 0, "overlap": 0, "stretch": 0, "stretch_kept": 0}
-        done_faces = 0
+        done_faces = len(bulk.faces)
+        if progress is not None and done_faces:
+            progress(done_faces)
 
         def prepare(faces, init, bound):
             """A work item as ((faces, verts), arguments of `_flatten_task`)."""
@@ -192,11 +433,14 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
             results = pool.map(_flatten_task, [args for _, args in items], sizes=[len(k[0]) for k, _ in items],
                                shared=not own_pool)
             todo = [half for ((faces, verts), _), res in zip(items, results) for half in settle(faces, verts, res)]
-    finally:
+    except BaseException:  # an error, Ctrl-C or SIGTERM: no worker may outlive it
         if own_pool:
-            pool.close()
-    charts.sort(key=lambda c: int(c.faces[0]))
-    return Segmentation(charts=charts, pieces=pieces, stats={"splits": reasons})
+            pool.close(abort=True)
+        raise
+    if own_pool:
+        pool.close()
+    return Segmentation(charts=ChartList.concatenate([ChartList.of(charts), bulk]), pieces=pieces,
+                        stats={"splits": reasons})
 
 
 def _coarse_charts(Vc, Fc, method, max_stretch, flatten_options, pool, with_maps):
@@ -276,7 +520,9 @@ class _Pool:
             except ValueError:  # no fork on this platform: stay serial
                 self.workers = 1
                 return None
-            self.ex = ProcessPoolExecutor(self.workers, mp_context=ctx)
+            # workers die with this process (even by SIGKILL) and leave Ctrl-C to it
+            self.ex = ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=die_with_parent,
+                                          initargs=(os.getpid(),))
         return self.ex
 
     def map(self, fn, items, sizes, shared=False):
@@ -288,9 +534,20 @@ class _Pool:
         futures = {int(i): ex.submit(fn, items[i]) for i in order}
         return [futures[i].result() for i in range(len(items))]
 
-    def close(self):
-        if self.ex is not None:
+    def close(self, abort=False):
+        """Stop the workers: after their tasks, or (`abort`: an error or a signal unwinds) at once."""
+        if self.ex is None:
+            return
+        if abort:
+            procs = list(getattr(self.ex, "_processes", {}).values())  # no public way to kill them
+            self.ex.shutdown(wait=False, cancel_futures=True)
+            for p in procs:
+                p.kill()
+            for p in procs:
+                p.join(5)
+        else:
             self.ex.shutdown()
+        self.ex = None
 
 
 @dataclass
@@ -312,6 +569,12 @@ class Atlas:
     reoriented : (m,) bool
     segmentation : Segmentation
     pack_info : dict
+        The packer's scalars (`uvtool.atlas.pack.pack_charts`'s info without its per-chart
+        arrays: a report of 200k charts need not list 600k numbers).
+    rotations : (n,) float64
+        Rotation of each chart (radians).
+    translations : (n, 2) float64
+        Translation of each chart.
     """
 
     UV: np.ndarray
@@ -321,6 +584,8 @@ class Atlas:
     reoriented: np.ndarray
     segmentation: object
     pack_info: dict
+    rotations: np.ndarray = None
+    translations: np.ndarray = None
 
 
 def build_atlas(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, resolution=2048, padding=4,
@@ -343,42 +608,50 @@ def build_atlas(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, r
     -------
     Atlas
     """
-    from .pack import pack_charts
+    from .pack import ChartArrays, pack_chart_arrays
 
     seg = segment(V, F, method, max_stretch, max_charts, flatten_options, progress)
     if clock is not None:
         clock.lap("segment")
-    placed, info = pack_charts([(c.UV, c.F) for c in seg.charts], resolution=resolution, padding=padding,
-                               texels_per_unit=texels_per_unit)
+    cs = seg.charts
+    n = len(cs)
+    fchart = np.repeat(np.arange(n), np.diff(cs.foff))  # chart of each chart face
+    FUVc = cs.F + cs.voff[fchart, None]  # UV index of each chart-face corner
+    if n:
+        UV, info = pack_chart_arrays(ChartArrays(cs.UV, FUVc, cs.voff, cs.foff), resolution=resolution,
+                                     padding=padding, texels_per_unit=texels_per_unit)
+    else:
+        UV, info = np.zeros((0, 2)), {}
     if clock is not None:
         clock.lap("pack")
     m = len(F)
+    Fin = np.asarray(F, dtype=np.int64)
     FUV = np.zeros((m, 3), dtype=np.int64)
-    Fout = np.asarray(F, dtype=np.int64).copy()
+    Fout = Fin.copy()
     chart = np.zeros(m, dtype=np.int64)
     pieces = seg.pieces
-    offset = 0
-    for cid, (c, P) in enumerate(zip(seg.charts, placed)):
-        Fp = pieces.F[c.faces]  # split ids, piece winding
-        Lp = np.searchsorted(c.verts, Fp)
-        # the file corner under each piece corner (the piece swapped corners 1, 2 of reoriented faces)
-        Fc = np.asarray(F, dtype=np.int64)[c.faces]
-        r = pieces.reoriented[c.faces]
-        Fc[r] = Fc[r][:, [0, 2, 1]]
-        # corner j of the chart face is corner k of the piece face
-        k = np.argmax(Lp[:, :, None] == c.F[:, None, :], axis=1)
-        Fout[c.faces] = np.take_along_axis(Fc, k, axis=1)
-        FUV[c.faces] = c.F + offset
-        chart[c.faces] = cid
-        offset += len(P)
-    UV = np.concatenate(placed, axis=0) if placed else np.zeros((0, 2))
+    faces = cs.faces
+    # the UV index of each piece corner: its split vertex, found in its chart's sorted vertices
+    nsplit = max(len(pieces.vertex), 1)
+    vchart = np.repeat(np.arange(n), np.diff(cs.voff))
+    Lp = np.searchsorted(vchart * nsplit + cs.verts, fchart[:, None] * nsplit + pieces.F[faces])
+    # the file corner under each piece corner (the piece swapped corners 1, 2 of reoriented faces)
+    Fc = Fin[faces]
+    r = pieces.reoriented[faces]
+    Fc[r] = Fc[r][:, [0, 2, 1]]
+    # corner j of the chart face is corner k of the piece face
+    k = np.argmax(Lp[:, :, None] == FUVc[:, None, :], axis=1)
+    Fout[faces] = np.take_along_axis(Fc, k, axis=1)
+    FUV[faces] = FUVc
+    chart[faces] = fchart
     # a face is reoriented when its output winding differs from the input's (cyclic order)
     same = np.zeros(m, dtype=bool)
-    Fin = np.asarray(F, dtype=np.int64)
     for s in range(3):
         same |= np.all(np.roll(Fin, s, axis=1) == Fout, axis=1)
     reoriented = ~same
-    return Atlas(UV=UV, FUV=FUV, F=Fout, chart=chart, reoriented=reoriented, segmentation=seg, pack_info=info)
+    rotations, translations = info.pop("rotations", np.zeros(0)), info.pop("translations", np.zeros((0, 2)))
+    return Atlas(UV=UV, FUV=FUV, F=Fout, chart=chart, reoriented=reoriented, segmentation=seg, pack_info=info,
+                 rotations=rotations, translations=translations)
 
 
 def single_chart_problem(UV, F):

@@ -22,15 +22,20 @@ grid
     Placement on an occupancy grid (at most `uvtool.atlas.pack.search.GRID_MAX_CHARTS`
     charts; tighter, slower), by an exact best-first search over orientations and offsets.
 skyline
-    Placement by drops onto a skyline (more charts; about linear in the chart count).
+    Placement by drops onto a skyline (more charts, up to
+    `uvtool.atlas.pack.search.ROWS_MIN_CHARTS`), chart by chart.
+rows
+    Placement of whole rows of footprints onto a skyline (very many charts: soups), vectorized
+    over the charts, with a scale search of few trials.
 search
     `pack_charts`: the strategy by the chart count, the search of the common scale, the
     other placement configurations (polish) and the final transform.
 
-Both strategies share everything else (footprint pieces, orientations, scale search, final
+All strategies share everything else (footprint pieces, orientations, scale search, final
 transform). Integer (cell) offsets keep every footprint exact.
 """
 
-from .search import pack_charts
+from .footprint import ChartArrays
+from .search import pack_chart_arrays, pack_charts
 
-__all__ = ["pack_charts"]
+__all__ = ["ChartArrays", "pack_chart_arrays", "pack_charts"]

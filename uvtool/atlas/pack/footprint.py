@@ -16,7 +16,8 @@ conservatively (`uvtool.raster.coverage`, grown by `_EPS`).
   outside), dilated by ``ceil(r / g)`` cells: two disjoint footprints are more than
   ``2r >= padding`` pixels apart. Kept as vertical and horizontal cell runs, ``(a, 3)``
   int64 rows ``(i, j0, j1)`` and ``(b, 3)`` rows ``(j, i0, i1)``.
-- `Charts.profiles` (skyline strategy, `uvtool.atlas.pack.skyline`): per column the
+- `Charts.profiles` (skyline strategy, `uvtool.atlas.pack.skyline`; flat, all charts
+  concatenated: `Charts.profile_arrays`, for `uvtool.atlas.pack.rows`): per column the
   lowest / highest and per row the leftmost / rightmost touched pixel, ``(W, 2)`` and
   ``(H, 2)`` int64 (``+-BIG`` where empty), dilated by ``r``: for a chart whose
   triangles are counter-clockwise every covered pixel lies, in its column and row,
@@ -24,13 +25,18 @@ conservatively (`uvtool.raster.coverage`, grown by `_EPS`).
 
 Charts covering more than `TURN_AREA` of the atlas are also tried turned by the extra
 angles of `VARIANTS` (45 degrees); every form exists per variant ``v``.
+
+Charts come as a list of ``(UV, F)`` pairs or, for very many, concatenated (`ChartArrays`,
+validated as a whole); with ``fast_angles`` the bounding rectangles of small charts are
+found all at once (`rect_angles`).
 """
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
-from scipy.spatial import ConvexHull
+from scipy.spatial import ConvexHull, QhullError
 
 from ...errors import InputError
 from ...raster.coverage import sat_pixels
@@ -48,8 +54,45 @@ VARIANTS = (0.0, np.pi / 4)
 TURN_AREA = 1e-3
 
 
-def _validate(charts):
-    """Concatenate the charts: UV (N, 2), global faces (M, 3), offsets and chart ids."""
+@dataclass
+class ChartArrays:
+    """Many charts as concatenated arrays: the bulk form of `uvtool.atlas.pack.pack_charts`'s input.
+
+    Attributes
+    ----------
+    UV : (N, 2) float64
+        Every chart's vertices, chart after chart (chart ``c`` owns rows ``voff[c]:voff[c + 1]``).
+    F : (M, 3) int64
+        Every chart's faces, chart after chart (rows ``foff[c]:foff[c + 1]``), indexing `UV`
+        (each face the vertices of its own chart).
+    voff, foff : (n + 1,) int64
+        Offsets of the charts' vertices and faces.
+    """
+
+    UV: np.ndarray
+    F: np.ndarray
+    voff: np.ndarray
+    foff: np.ndarray
+
+    @property
+    def n(self):
+        return len(self.voff) - 1
+
+
+def chart_arrays(charts):
+    """Concatenate a list of charts ``(UV_i (k_i, 2), F_i (m_i, 3))`` (F_i indexing UV_i), validated.
+
+    Returns
+    -------
+    ChartArrays
+
+    Raises
+    ------
+    InputError
+        Malformed charts.
+    """
+    if isinstance(charts, ChartArrays):
+        return _checked_arrays(charts)
     if len(charts) == 0:
         raise InputError("pack_charts: no charts given")
     UVs, Fs = [], []
@@ -72,8 +115,28 @@ def _validate(charts):
     voff = np.r_[0, np.cumsum(nv)]
     V = np.concatenate(UVs) if voff[-1] else np.zeros((0, 2))
     F = np.concatenate([f + o for f, o in zip(Fs, voff[:-1])]) if nf.sum() else np.zeros((0, 3), np.int64)
-    vchart = np.repeat(np.arange(len(charts)), nv)
-    return V, F, voff, vchart, np.repeat(np.arange(len(charts)), nf)
+    return ChartArrays(V, F, voff, np.r_[0, np.cumsum(nf)])
+
+
+def _checked_arrays(ca):
+    """`ChartArrays` validated as a whole (vectorized: no loop over the charts)."""
+    UV = np.asarray(ca.UV, dtype=np.float64).reshape(-1, 2)
+    F = np.asarray(ca.F, dtype=np.int64).reshape(-1, 3)
+    voff = np.asarray(ca.voff, dtype=np.int64)
+    foff = np.asarray(ca.foff, dtype=np.int64)
+    n = len(voff) - 1
+    if n < 1:
+        raise InputError("pack_charts: no charts given")
+    if (len(foff) != n + 1 or voff[0] != 0 or foff[0] != 0 or voff[-1] != len(UV) or foff[-1] != len(F)
+            or np.any(np.diff(voff) < 0) or np.any(np.diff(foff) < 0)):
+        raise InputError("pack_charts: chart offsets do not match the arrays")
+    if not np.isfinite(UV).all():
+        raise InputError("pack_charts: UV must be finite")
+    if len(F):
+        fchart = np.repeat(np.arange(n), np.diff(foff))
+        if np.any(F < voff[fchart, None]) or np.any(F >= voff[fchart + 1, None]):
+            raise InputError("pack_charts: face indices out of range of their chart")
+    return ChartArrays(UV, F, voff, foff)
 
 
 def _boundary_segments(F, n_vertices):
@@ -121,7 +184,7 @@ def _rect_angle(P, square=False):
     """
     try:
         H = P[ConvexHull(P).vertices]
-    except Exception:  # fewer than 3 points, or collinear / coincident ones
+    except (QhullError, ValueError):  # fewer than 3 points, or collinear / coincident ones
         d = P - P[0]
         far = d[np.argmax((d * d).sum(1))] if len(P) else np.zeros(2)
         return -math.atan2(far[1], far[0]) if far.any() else 0.0
@@ -144,13 +207,88 @@ def _rect_angle(P, square=False):
     return best_t
 
 
+#: charts with at most this many vertices get their bounding rectangle from all vertex pairs at
+#: once (`_small_rect_angles`, with ``fast_angles``) instead of a convex hull each
+SMALL_CHART = 8
+
+
+def _small_rect_angles(V, start, k):
+    """Angles turning charts of `k` vertices each to a min-area bounding rectangle, vectorized.
+
+    The directions of all vertex pairs contain those of the hull edges (rotating calipers), so
+    the least area is the exact minimum; of near-ties (within 1e-9) the one along the longest
+    pair wins (for a triangle: its longest edge, a box of twice its area).
+
+    Parameters
+    ----------
+    V : (N, 2) float64
+    start : (c,) int64
+        First vertex of each chart (its vertices are ``start + 0 .. k - 1``).
+    k : int
+
+    Returns
+    -------
+    (c,) float64
+    """
+    P = V[start[:, None] + np.arange(k)]  # (c, k, 2)
+    a, b = np.triu_indices(k, 1)
+    E = P[:, b] - P[:, a]  # (c, p, 2)
+    t = -np.arctan2(E[..., 1], E[..., 0])
+    L2 = (E * E).sum(-1)
+    cs, sn = np.cos(t)[..., None], np.sin(t)[..., None]
+    px, py = P[:, None, :, 0], P[:, None, :, 1]  # (c, 1, k)
+    x = px * cs - py * sn  # (c, p, k)
+    y = px * sn + py * cs
+    area = (x.max(-1) - x.min(-1)) * (y.max(-1) - y.min(-1))
+    area[L2 == 0] = np.inf
+    best = area.min(1, keepdims=True)
+    near = area <= best * (1 + 1e-9)
+    pick = np.argmax(np.where(near, L2, -1.0), axis=1)
+    return np.where(np.isfinite(best[:, 0]), t[np.arange(len(t)), pick], 0.0)
+
+
+def rect_angles(V, voff, fast=False):
+    """Rotation of each chart into its min-area bounding rectangle (one chart: smallest square).
+
+    Parameters
+    ----------
+    V : (N, 2) float64
+    voff : (n + 1,) int64
+        Chart offsets into `V`.
+    fast : bool
+        Charts of at most `SMALL_CHART` vertices vectorized (`_small_rect_angles`; the same least
+        area, near-ties may turn the other way), the others by `_rect_angle` one by one.
+
+    Returns
+    -------
+    (n,) float64
+    """
+    n = len(voff) - 1
+    angle = np.zeros(n)
+    nv = np.diff(voff)
+    todo = np.flatnonzero(nv >= 2)
+    if fast and n > 1:
+        for k in range(2, SMALL_CHART + 1):
+            idx = np.flatnonzero(nv == k)
+            step = max(1, (1 << 22) // (k * k * k))  # (c, p, k) temporaries of a few MB
+            for c0 in range(0, len(idx), step):
+                sel = idx[c0:c0 + step]
+                angle[sel] = _small_rect_angles(V, voff[sel], k)
+        todo = todo[nv[todo] > SMALL_CHART]
+    for c in todo:
+        angle[c] = _rect_angle(V[voff[c]:voff[c + 1]], square=(n == 1))
+    return angle
+
+
 class Charts:
     """Charts prepared once: rotated coordinates, boundary segments, extra triangles.
 
     Parameters
     ----------
-    charts : list of (UV_i (k_i, 2) float64, F_i (m_i, 3) int64)
+    charts : list of (UV_i (k_i, 2) float64, F_i (m_i, 3) int64), or ChartArrays
         As `uvtool.atlas.pack.pack_charts` takes them.
+    fast_angles : bool
+        Bounding rectangles of small charts vectorized (`rect_angles`): for very many charts.
 
     Attributes
     ----------
@@ -167,9 +305,12 @@ class Charts:
         extents of each rotated chart
     """
 
-    def __init__(self, charts):
-        V, F, voff, vchart, fchart = _validate(charts)
-        n = len(charts)
+    def __init__(self, charts, fast_angles=False):
+        ca = chart_arrays(charts)
+        V, F, voff = ca.UV, ca.F, ca.voff
+        n = ca.n
+        vchart = np.repeat(np.arange(n), np.diff(voff))
+        fchart = np.repeat(np.arange(n), np.diff(ca.foff))
         self.n, self.voff = n, voff
         d1 = V[F[:, 1]] - V[F[:, 0]]
         d2 = V[F[:, 2]] - V[F[:, 0]]
@@ -187,12 +328,8 @@ class Charts:
         self.tri_chart = np.r_[fchart[extra], vchart[lone]]
         keep = ~no_bnd[seg_chart]
         self.seg, self.seg_chart = seg[keep], seg_chart[keep]
-        # rotate each chart to its bounding rectangle (hull of its referenced vertices)
-        self.angle = np.zeros(n)
-        for c in range(n):
-            P = V[voff[c]:voff[c + 1]]
-            if len(P) >= 2:
-                self.angle[c] = _rect_angle(P, square=(n == 1))
+        # rotate each chart to its bounding rectangle (of all its vertices)
+        self.angle = rect_angles(V, voff, fast_angles)
         self.vchart = vchart
         self.V = V
         # large footprints are also tried turned by 45 degrees
@@ -255,7 +392,23 @@ class Charts:
             Per column the lowest and highest footprint row; per row the leftmost and
             rightmost footprint column (``+-BIG`` where empty).
         """
-        n = self.n
+        dims, CP, RP, ncol, nrow = self.profile_arrays(s, r, v)
+        cols = [CP[ncol[c]:ncol[c + 1]] for c in range(self.n)]  # views
+        rows = [RP[nrow[c]:nrow[c + 1]] for c in range(self.n)]
+        return dims, cols, rows
+
+    def profile_arrays(self, s, r, v=0):
+        """`profiles` of every chart concatenated, as flat arrays.
+
+        Returns
+        -------
+        dims : (n, 2) int64
+        CP : (sum W, 2) int64
+            Column profiles, chart after chart (chart ``c``: rows ``ncol[c]:ncol[c + 1]``).
+        RP : (sum H, 2) int64
+            Row profiles (chart ``c``: rows ``nrow[c]:nrow[c + 1]``).
+        ncol, nrow : (n + 1,) int64
+        """
         q = self.variants[v][1] * s + (r + 0.5)  # footprint-local pixel coordinates, first pixel r
         dims = self.dims(s, r, v)
         X, owner = self._pieces(q)[:2]
@@ -279,11 +432,7 @@ class Charts:
             ctop = ndimage.maximum_filter1d(ctop, size, mode="constant", cval=-BIG) + r
             rlft = ndimage.minimum_filter1d(rlft, size, mode="constant", cval=BIG) - r
             rrgt = ndimage.maximum_filter1d(rrgt, size, mode="constant", cval=-BIG) + r
-        CP = np.stack([cbot, ctop], 1)
-        RP = np.stack([rlft, rrgt], 1)
-        cols = [CP[ncol[c]:ncol[c + 1]] for c in range(n)]  # views
-        rows = [RP[nrow[c]:nrow[c + 1]] for c in range(n)]
-        return dims, cols, rows
+        return dims, np.stack([cbot, ctop], 1), np.stack([rlft, rrgt], 1), ncol, nrow
 
     def footprints(self, s, r, v=0, which=None, g=1):
         """Dilated footprints of charts `which` at scale `s` (pixels per unit), as cell runs.

@@ -289,7 +289,7 @@ def key_height(ru, h, kw=1.0):
     top)."""
     ln = ru[:, 2] - ru[:, 1] + 1
     com = float(((ru[:, 1] + ru[:, 2]) * ln).sum()) / (2.0 * ln.sum())
-    return int(round(kw * com + (1.0 - kw) * h))
+    return round(kw * com + (1.0 - kw) * h)
 
 
 def _best(y, opts, xs):

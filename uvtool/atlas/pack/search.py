@@ -1,10 +1,12 @@
 """The scale search: `pack_charts`, its placement configurations and the polish.
 
-All charts share one uniform scale ``s`` (texels per 3D unit). `pack_charts` prepares the
-charts (`uvtool.atlas.pack.footprint.Charts`), picks the placement strategy by the chart
-count (`GRID_MAX_CHARTS`: `uvtool.atlas.pack.grid` up to it, else
-`uvtool.atlas.pack.skyline`) and searches the scale; the placements found become one
-rotation and translation per chart (`_finish`).
+All charts share one uniform scale ``s`` (texels per 3D unit). `pack_charts` (charts as a
+list) and `pack_chart_arrays` (charts concatenated, for very many) prepare the charts
+(`uvtool.atlas.pack.footprint.Charts`), pick the placement strategy by the chart count
+(`GRID_MAX_CHARTS`: `uvtool.atlas.pack.grid` up to it, `uvtool.atlas.pack.rows` from
+`ROWS_MIN_CHARTS` on, `uvtool.atlas.pack.skyline` between) and search the scale; the
+placements found become one rotation and translation per chart (`_finish`). More charts
+than ``(2r + 1)^2``-pixel footprints can hold are refused before any trial (`_too_many`).
 
 Footprints are placed in a square of side ``R + 2 (r - border)`` shifted by
 ``r - border``: the margin of ``r = ceil(padding / 2)`` around each chart may stick out of
@@ -14,6 +16,8 @@ the atlas.
    the atlas, rescale by the used height (on failure: the height needed, or the footprint
    area fraction placed), then bisect until a fit and a failure are within a tolerance
    (`_SEARCH`, per strategy).
+   The row strategy instead predicts the scale from the summed footprint box area and the
+   efficiency the last trial measured (`_search_rows`): close in 2 trials, at most 3.
 2. Polish (grid, 2 to 60 charts): packing is not monotone in the scale, and another
    order or key often fits where the first one failed. Other placement configurations
    (`CONFIGS`: order by area, bounding box area, half perimeter or longest side,
@@ -29,14 +33,19 @@ import math
 import numpy as np
 
 from ...errors import InputError, ProcessingError
-from . import grid, skyline
-from .footprint import TURN_AREA, Charts
+from . import grid, rows, skyline
+from .footprint import TURN_AREA, Charts, chart_arrays
 
 #: the grid strategy packs at most this many charts; more go to the skyline, which fills less
 #: but takes about linear time in the number of charts (benchmarks/pack.py, docs/benchmarks.md)
 GRID_MAX_CHARTS = 300
-#: per strategy: (atlas share filled at the first scale, trials, stop ratio fail / fit)
-_SEARCH = {"grid": (0.70, 8, 1.01), "skyline": (0.8, 12, 1.003)}
+#: from this many charts on, the row strategy (`uvtool.atlas.pack.rows`): vectorized work per
+#: scale trial and a model-driven scale search of few trials (`_search_rows`), for soups and
+#: meshes of very many parts
+ROWS_MIN_CHARTS = 1000
+#: per strategy: (atlas share filled at the first scale, trials, stop ratio fail / fit); rows:
+#: (box area over used area assumed at the first scale, trials, stop ratio)
+_SEARCH = {"grid": (0.70, 8, 1.01), "skyline": (0.8, 12, 1.003), "rows": (1.1, 3, 1.004)}
 #: placement configurations tried: (order `placement_order`, key weight `kw` of
 #: `uvtool.atlas.pack.grid.place`); the first one in the scale search, the others after it
 #: (`_search_scale`) or, at a fixed scale, on failure
@@ -44,6 +53,9 @@ CONFIGS = (("area", 1.0), ("bbox", 1.0), ("perimeter", 0.5), ("side", 0.5), ("pe
 #: extra placements after the scale search, for n charts (grid only):
 #: min(POLISH_MAX, POLISH_WORK // n), at POLISH_STEP times the best scale found
 POLISH_MAX, POLISH_WORK, POLISH_STEP = 12, 60, 1.005
+#: a row packing that fills this share of the height ends the search (a larger scale would
+#: gain less than about 1%)
+_ROWS_FULL = 0.985
 #: exponent of the shrink ``(R / height) ** _SHRINK`` of the scale while nothing fits
 _SHRINK = 0.3
 
@@ -68,9 +80,10 @@ def pack_charts(charts, resolution=2048, padding=4, texels_per_unit=None, *, bor
         Pixels every chart keeps from the atlas border (no covered pixel in the outer
         `border` rows and columns). 0: charts may touch the border (clamp-to-edge sampling,
         see `uvtool.atlas.pack`); ``ceil(padding / 2)`` for textures sampled with wrapping.
-    strategy : {"grid", "skyline"} or None
+    strategy : {"grid", "skyline", "rows"} or None
         Force a placement strategy (tests, benchmarks). None: ``"grid"`` for at
-        most `GRID_MAX_CHARTS` charts, else ``"skyline"``.
+        most `GRID_MAX_CHARTS` charts, ``"rows"`` from `ROWS_MIN_CHARTS` on, else
+        ``"skyline"``.
 
     Returns
     -------
@@ -83,7 +96,7 @@ def pack_charts(charts, resolution=2048, padding=4, texels_per_unit=None, *, bor
         `uvtool.raster.coverage.atlas_pixel_report`); ``rotations`` (n,) float64 angle of each
         chart's rotation in radians; ``translations`` (n, 2) float64; ``atlas_height_used``
         (int): footprint rows used (atlas rows, margins may stick out), at most ``R``; ``trials`` (int): scales tried;
-        ``strategy`` (str): ``"grid"`` or ``"skyline"``, the placement used.
+        ``strategy`` (str): ``"grid"``, ``"skyline"`` or ``"rows"``, the placement used.
 
     Raises
     ------
@@ -91,7 +104,8 @@ def pack_charts(charts, resolution=2048, padding=4, texels_per_unit=None, *, bor
         Malformed charts.
     ProcessingError
         With `texels_per_unit`, when the charts do not fit into ``R x R``; without it, when
-        no scale fits (more charts than the padded pixels can hold).
+        no scale fits (more charts than the padded pixels can hold: every chart takes at
+        least ``(2 ceil(padding / 2) + 1)^2`` pixels with its margin, which is checked first).
 
     Examples
     --------
@@ -100,6 +114,30 @@ def pack_charts(charts, resolution=2048, padding=4, texels_per_unit=None, *, bor
     >>> placed, info = pack_charts([tri, tri], resolution=64, padding=2)
     >>> bool(all(((p >= 0) & (p <= 1)).all() for p in placed))
     True
+    """
+    charts = chart_arrays(charts)
+    UV, info = pack_chart_arrays(charts, resolution, padding, texels_per_unit, border=border, strategy=strategy)
+    return [UV[charts.voff[c]:charts.voff[c + 1]] for c in range(charts.n)], info
+
+
+def pack_chart_arrays(charts, resolution=2048, padding=4, texels_per_unit=None, *, border=0, strategy=None):
+    """`pack_charts` over concatenated charts: no array per chart in or out (very many charts).
+
+    Parameters
+    ----------
+    charts : ChartArrays or list of (UV_i, F_i)
+        `uvtool.atlas.pack.footprint.ChartArrays`: every chart's vertices and faces,
+        concatenated, with offsets.
+    resolution, padding, texels_per_unit, border, strategy
+        As `pack_charts`.
+
+    Returns
+    -------
+    UV : (N, 2) float64
+        The placed vertices, in the order of ``charts.UV`` (chart c: rows
+        ``voff[c]:voff[c + 1]``), in ``[0, 1]^2``.
+    info : dict
+        As `pack_charts`.
     """
     R = int(resolution)
     pad = int(padding)
@@ -113,10 +151,12 @@ def pack_charts(charts, resolution=2048, padding=4, texels_per_unit=None, *, bor
     # of r may stick out of the atlas by r - m (its chart's pixels stay m from the border)
     shift = r - m
     Rp = R + 2 * shift
-    ch = Charts(charts)
-    strategy = strategy or ("grid" if ch.n <= GRID_MAX_CHARTS else "skyline")
-    if strategy not in _SEARCH:
+    if strategy is not None and strategy not in _SEARCH:
         raise InputError(f"pack_charts: unknown strategy {strategy!r}")
+    charts = chart_arrays(charts)
+    n = charts.n
+    strategy = strategy or ("grid" if n <= GRID_MAX_CHARTS else "rows" if n >= ROWS_MIN_CHARTS else "skyline")
+    ch = Charts(charts, fast_angles=strategy == "rows")
     g = grid.CELL if R >= 1024 else 1
     R_user, R = R, Rp  # placement in the enlarged square
 
@@ -128,6 +168,10 @@ def pack_charts(charts, resolution=2048, padding=4, texels_per_unit=None, *, bor
         if name not in orders:
             orders[name] = placement_order(ch, name)
         order = orders[name]
+        if strategy == "rows":
+            prof = ch.profile_arrays(s, r, 0)
+            height, place = rows.place(prof, R)
+            return height, (s, [prof[0]], place)
         if strategy == "skyline":
             profs = [ch.profiles(s, r, v) for v in range(len(ch.variants))]
             height, place = skyline.place(order, profs, R)
@@ -161,14 +205,16 @@ def pack_charts(charts, resolution=2048, padding=4, texels_per_unit=None, *, bor
                 f"(padding {pad}): they need {need}; lower texels_per_unit or raise the resolution"
             )
         best_h = height
+    elif strategy == "rows":
+        best, best_h, trials = _search_rows(attempt, ch, R, r, *_SEARCH[strategy], size=R_user, padding=pad)
     else:
         extra = min(POLISH_MAX, POLISH_WORK // ch.n) if strategy == "grid" and ch.n > 1 else 0
         best, best_h, trials = _search_scale(attempt, ch, R, r, *_SEARCH[strategy], size=R_user, extra=extra,
                                               padding=pad)
     s, dims, place = best
-    placed, info = _finish(ch, s, r, R_user, dims, place, best_h, trials, shift)
+    UV, info = _finish(ch, s, r, R_user, dims, place, best_h, trials, shift)
     info["strategy"] = strategy
-    return placed, info
+    return UV, info
 
 
 def placement_order(ch, name):
@@ -196,6 +242,7 @@ def _search_scale(attempt, ch, R, r, fill, max_trials, tol, size=None, extra=0, 
         if h > R:
             raise ProcessingError(f"{ch.n} charts do not fit into a {size}x{size} atlas with padding {padding}")
         return best, h, 1
+    _too_many(ch, R, r, size, padding)
     # the longest chart side must fit the square: a footprint is floor(span * s + r + 0.5 +
     # eps) + r + 1 pixels wide (`Charts.dims`)
     s_max = max(R - 2 * r - 0.5 - 1e-4, 1) / span
@@ -242,6 +289,90 @@ def _search_scale(attempt, ch, R, r, fill, max_trials, tol, size=None, extra=0, 
     return best, best_h, trials
 
 
+def _too_many(ch, R, r, size, padding):
+    """Raise when no scale can fit: every footprint holds at least ``(2r + 1)^2`` pixels of the
+    ``R x R`` placement square (a chart's pixel grown by its margin), footprints are disjoint.
+
+    An InputError (exit 2): no packer can do it, the mesh needs other options (xatlas grows
+    its atlas past the resolution asked for instead)."""
+    if ch.n * (2 * r + 1) ** 2 > R * R:
+        side = math.ceil(math.sqrt(ch.n) * (2 * r + 1)) - (R - size)
+        raise InputError(
+            f"{ch.n} charts do not fit into a {size}x{size} atlas with padding {padding} at any scale: "
+            f"each needs at least {2 * r + 1}x{2 * r + 1} pixels with its margin; raise the resolution "
+            f"(to at least {side}) or lower the padding"
+        )
+
+
+def _box_area(ch, s, r):
+    """Summed footprint box area (pixels) of all charts at scale `s`."""
+    d = ch.dims(s, r, 0)
+    return float((d[:, 0] * d[:, 1]).sum())
+
+
+def _scale_for_area(ch, r, target, s_max):
+    """Largest scale up to `s_max` (to 1e-4) whose footprint boxes sum to at most `target` pixels."""
+    if _box_area(ch, s_max, r) <= target:
+        return s_max
+    lo, hi = 0.0, s_max  # the box area grows with the scale
+    while hi - lo > 1e-4 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _box_area(ch, mid, r) <= target else (lo, mid)
+    return max(lo, 1e-9 * s_max)
+
+
+def _search_rows(attempt, ch, R, r, eff, max_trials, tol, size=None, padding=None):
+    """Largest scale found whose row packing fits, from a model of the height: few trials.
+
+    The height a row packing needs is about the summed footprint box area over ``R e``, with an
+    efficiency ``e`` that depends on the shapes (footprints interlock: ``e > 1`` for
+    triangles) far more than on the scale. The first scale is the one whose box area is
+    ``eff R^2``; every trial measures ``e`` and the next scale is the one whose box area is
+    ``(1 - 0.3%) e R^2``, kept strictly between the best fit and the least failure (else their
+    geometric mean), until they are within `tol`, a fit fills `_ROWS_FULL` of the height, or
+    after `max_trials` trials (more, up to 30, while nothing fits).
+    """
+    span = ch.variants[0][2].max() if ch.n else 0.0
+    if span <= 0:  # only points: the scale does not matter
+        h, best = attempt(1.0)
+        if h > R:
+            raise ProcessingError(f"{ch.n} charts do not fit into a {size}x{size} atlas with padding {padding}")
+        return best, h, 1
+    _too_many(ch, R, r, size, padding)
+    s_max = max(R - 2 * r - 0.5 - 1e-4, 1) / span  # (as `_search_scale`)
+    s = _scale_for_area(ch, r, eff * R * R, s_max)
+    best, best_s, best_h, fail_s = None, 0.0, None, math.inf
+    trials = 0
+    while trials < max_trials or (best is None and trials < 30):
+        h, res = attempt(s)
+        trials += 1
+        if h <= R:
+            if s > best_s:
+                best, best_s, best_h = res, s, h
+        else:
+            fail_s = min(fail_s, s)
+        if best is not None and (fail_s / best_s < tol or best_s >= s_max or best_h >= _ROWS_FULL * R):
+            break
+        if h == math.inf:
+            nxt = 0.7 * s
+        else:
+            eff = _box_area(ch, s, r) / (R * max(h, 1))
+            nxt = _scale_for_area(ch, r, 0.997 * eff * R * R, s_max)
+        if best is not None and fail_s < math.inf and not best_s < nxt < fail_s:
+            nxt = math.sqrt(best_s * fail_s)
+        elif best is not None and nxt <= best_s:
+            nxt = min(s_max, best_s * 1.003)
+        elif best is None and nxt >= fail_s:
+            nxt = 0.99 * fail_s
+        s = nxt
+    if best is None:
+        raise ProcessingError(
+            f"{ch.n} charts do not fit into a {size}x{size} atlas with padding {padding} at any scale: "
+            "raise the resolution or lower the padding"
+        )
+    return best, best_h, trials
+
+
 def _finish(ch, s, r, R, dims, place, height, trials, shift=0):
     """Apply the placements: rotation k * 90 degrees of the footprint, integer offsets, then
     the shift by ``-shift`` pixels of the placement square into the atlas."""
@@ -258,7 +389,6 @@ def _finish(ch, s, r, R, dims, place, height, trials, shift=0):
     px = np.select([k == 0, k == 1, k == 2], [qx, H - qy, W - qx], qy) + (x - shift)
     py = np.select([k == 0, k == 1, k == 2], [qy, qx, H - qy], W - qx) + (y - shift)
     UV = np.stack([px, py], axis=1) / R
-    placed = [UV[ch.voff[c]:ch.voff[c + 1]] for c in range(n)]
     angles = np.stack([var[0] for var in ch.variants])  # (variants, n)
     rot = angles[place[:, 3], np.arange(n)] + place[:, 2] * (np.pi / 2)
     rot = np.mod(rot + np.pi, 2 * np.pi) - np.pi
@@ -277,4 +407,4 @@ def _finish(ch, s, r, R, dims, place, height, trials, shift=0):
         "atlas_height_used": int(min(R, max(height - shift, 0))),
         "trials": int(trials),
     }
-    return placed, info
+    return UV, info

@@ -122,7 +122,7 @@ def place(order, profs, R):
             score, y = _drop(sky, bot[i:i + 1], top[i:i + 1], xs)
             j = int(np.argmin(score[0]))
         x, yy = int(xs[j]), int(y[0 if st > 1 else i, j])
-        k, v, b, t = opts[i]
+        k, v, _, t = opts[i]
         sky[x:x + len(t)] = np.maximum(sky[x:x + len(t)], yy + t + 1)
         place[c] = (x, yy, k, v)
     return int(sky[:R].max()), place
