@@ -406,7 +406,7 @@ def run_worker(kind, args, d, aa=None, views=None):
 # ---------------------------------------------------------------- driver
 
 RENDER_SOURCES = ("uvtool/render/scene.py", "uvtool/raster/zbuffer.py", "uvtool/render/camera.py",
-                  "uvtool/render/draw.py", "uvtool/geometry/boxes.py")
+                  "uvtool/render/draw.py", "uvtool/raster/spans.py")
 
 
 def source_digest():

@@ -45,8 +45,7 @@ def test_rasterize_matches_brute_force_point_in_triangle():
                      for Q1, Q2 in ((B, D), (D, A), (A, B))]
                 if min(l) >= -1e-12:
                     z = np.float32(max(l[0] * key[a] + l[1] * key[b] + l[2] * key[d], 0))
-                    if (z, f) < best:
-                        best = (z, f)
+                    best = min(best, (z, f))
             assert face[j, i] == best[1], (i, j)
 
 
@@ -73,3 +72,53 @@ def test_perspective_correct_interpolation_matches_ray_casting():
     # and plain screen-space interpolation is not the same thing (the test can fail)
     _, X_affine = interpolate(face, setup, np.ones_like(q[F]), V[F])
     assert np.abs(X_affine - hit).max() > 1e-2
+
+
+def _zbuffer_reference(P, key, F, W, H):
+    """The face seen at every pixel centre, face by face over the whole image (no box, no
+    spans): the edge functions of `edge_setup` >= 0 at the centre, the nearest float32 depth
+    of the face's screen plane, then the lowest face id."""
+    A, B, C, area2 = edge_setup(P, F)
+    I, J = np.meshgrid(np.arange(W), np.arange(H))
+    cx, cy = I + 0.5, J + 0.5
+    best = np.full((H, W), np.inf)
+    face = np.full((H, W), -1)
+    Z = key[F]
+    for f in range(len(F)):
+        if area2[f] == 0:
+            continue
+        lo, hi = P[F[f]].min(axis=0), P[F[f]].max(axis=0)
+        ok = (I >= lo[0] - 0.5) & (I <= hi[0] - 0.5) & (J >= lo[1] - 0.5) & (J <= hi[1] - 0.5)
+        for k in range(3):
+            ok &= (A[f, k] * cy - C[f, k]) - B[f, k] * cx >= 0
+        Zr = Z[f, [2, 0, 1]] / area2[f]
+        zx, zy, z0 = -(B[f] * Zr).sum(), (A[f] * Zr).sum(), -(C[f] * Zr).sum()
+        z = np.maximum(zx * cx + zy * cy + z0, 0.0).astype(np.float32)
+        nearer = ok & (z < best)
+        best[nearer] = z[nearer]
+        face[nearer] = f
+    return face
+
+
+def test_rasterize_fans_of_slivers_match_the_per_pixel_reference():
+    W, H = 70, 50
+    rng = np.random.default_rng(11)
+    n = 400
+    a = 2 * np.pi * np.arange(n) / n
+    parts, faces = [], []
+    for centre, radius, star in (((30.123, 24.057), 40.0, False), ((41.61, 20.33), 18.0, True)):
+        r = radius * np.where((np.arange(n) % 2 == 1) & star, 0.3, 1.0)
+        rim = np.asarray(centre) + r[:, None] * np.c_[np.cos(a + 0.01), np.sin(a + 0.01)]
+        base = sum(len(p) for p in parts)
+        if star:  # around a centre vertex
+            parts.append(np.r_[[centre], rim])
+            faces.append(base + np.c_[np.zeros(n, int), 1 + np.arange(n), 1 + (np.arange(n) + 1) % n])
+        else:  # from one corner: slivers across the image, partly outside it
+            parts.append(rim)
+            faces.append(base + np.c_[np.zeros(n - 2, int), np.arange(1, n - 1), np.arange(2, n)])
+    P = np.concatenate(parts)
+    F = np.concatenate(faces)
+    key = rng.uniform(0.1, 1.0, len(P))
+    got = rasterize(P, key, F, W, H)
+    assert (got >= 0).sum() > 1000
+    assert np.array_equal(got, _zbuffer_reference(P, key, F, W, H))

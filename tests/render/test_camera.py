@@ -25,7 +25,7 @@ def test_views_and_camera_axes():
 
 
 def test_auto_framing_fills_the_image():
-    V, F = flat_grid(4)
+    V, _ = flat_grid(4)
     V = V * [3.0, 1.0, 1.0] + [100.0, -50.0, 7.0]  # anywhere, any aspect
     for view in ("front", "three-quarter", "top"):
         for ortho in (False, True):

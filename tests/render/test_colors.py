@@ -17,7 +17,7 @@ def test_heatmap_colors_equal_the_colormap_at_known_values():
     UV[3:, 0] = 0.5 + 2 * (UV[3:, 0] - 0.2)
     # normalized so the total areas agree: sqrt(1.5) for the first, sqrt(0.9375) for the second
     expected = np.array([np.sqrt(1.5), np.sqrt((1.5 / 4 + 1.5) / 2)])
-    colors, key = face_colors("stretch", V, F, UV, None, value_range=(0.0, 2.0))
+    colors, _ = face_colors("stretch", V, F, UV, None, value_range=(0.0, 2.0))
     lut = colormap_lut("viridis")
     idx = np.rint(expected / 2 * 255).astype(int)
     assert np.allclose(colors, lut[idx])

@@ -53,3 +53,25 @@ def test_layout_fill_equals_pixel_centre_coverage():
     expect[pix] = True
     filled = ~np.all(np.isclose(img, img[0, 0]), axis=2)  # the corner is outside the triangle
     assert np.array_equal(filled, expect.reshape(50, 50)[::-1]) and info["covered_pixels"] == len(pix)
+
+
+def test_overlap_pixels_are_centres_in_two_charts():
+    from uvtool.raster.coverage import center_coverage
+    from uvtool.render.layout import overlap_pixels
+
+    # three charts of slivers: fans from one corner, shifted over each other
+    n, R = 200, 64
+    a = np.linspace(0.2, 2.0, n - 1)
+    fan = np.r_[[[0.0, 0.0]], 0.4 * np.c_[np.cos(a), np.sin(a)]]  # the corner, then the rim
+    F = np.c_[np.zeros(n - 2, int), np.arange(1, n - 1), np.arange(2, n)]
+    UV = np.concatenate([fan + s for s in ([0.5, 0.3], [0.6, 0.35], [0.2, 0.1])])
+    FF = np.concatenate([F + k * n for k in range(3)])
+    chart = np.repeat(np.arange(3), len(F))
+    per_chart = [set(center_coverage(UV, FF[chart == c], R).tolist()) for c in range(3)]
+    count = np.zeros(R * R, int)
+    for s in per_chart:
+        count[list(s)] += 1
+    got = overlap_pixels(UV, FF, chart, R)
+    assert got.sum() > 50
+    assert np.array_equal(got, (count >= 2).reshape(R, R)[::-1])
+    assert not overlap_pixels(UV, FF, np.zeros(len(FF), int), R).any()  # one chart

@@ -6,11 +6,15 @@ flat array reshaped to ``(R, R)`` is an image indexed ``[row j, column i]``.
 
 Two coverages:
 
-* `conservative_pixels`: every pixel whose closed square meets the closed triangle (exact,
-  by the separating-axis test: the square's two axes and the triangle's three edge normals).
-  Zero-area triangles cover the pixels their segments or points touch.
+* `conservative_pixels`: every pixel whose closed square meets the closed triangle (exact:
+  the triangle's section with each pixel row, and on ties the separating-axis test of the
+  square's two axes and the triangle's three edge normals). Zero-area triangles cover the
+  pixels their segments or points touch.
 * `center_coverage`: every pixel whose centre lies inside or on the edge of a triangle (the
   usual rasterization rule, used for utilization).
+
+Both work row by row (`uvtool.raster.spans`): the cost is the rows a triangle spans plus the
+pixels it covers, so long slivers (fans) cost what they cover, not their bounding box.
 
 `atlas_pixel_report` combines them into the packing checks: pixels of different charts
 closer than the padding, the fraction of the atlas covered, points out of ``[0, 1]^2``.
@@ -19,7 +23,8 @@ closer than the padding, the fraction of the atlas covered, points out of ``[0, 
 import numpy as np
 from scipy import ndimage
 
-from .boxes import CHUNK as _CHUNK, emit as _emit, grouped_boxes as _grouped_boxes
+from .spans import CHUNK as _CHUNK
+from .spans import line_range, span_pixels, strip_range
 
 
 def _min3(A):
@@ -30,8 +35,28 @@ def _max3(A):
     return np.maximum(np.maximum(A[:, 0], A[:, 1]), A[:, 2])
 
 
+def _box(lo, hi, s_lo, k_lo, s_hi, R):
+    """Inclusive integer ranges ``ceil(lo + s_lo) + k_lo .. floor(hi + s_hi)`` clipped to
+    ``[0, R)``, per axis, as columns ``i0, i1`` and rows ``j0, j1``; empty for triangles with a
+    non-finite corner."""
+    live = (np.isfinite(lo) & np.isfinite(hi)).all(axis=1)[:, None]
+    lo = np.where(live, lo, 0.0)
+    hi = np.where(live, hi, 0.0)
+    a = np.maximum(np.ceil(lo + s_lo) + k_lo, 0)
+    b = np.where(live, np.minimum(np.floor(hi + s_hi), R - 1), -1)
+    a, b = a.astype(np.int64), b.astype(np.int64)
+    return a[:, 0], b[:, 0], a[:, 1], b[:, 1]
+
+
 def sat_pixels(X, resolution, eps=0.0, chunk=_CHUNK):
     """Pixels whose closed square, grown by `eps`, meets each closed triangle (all in pixel units).
+
+    Row by row (`uvtool.raster.spans`): on row ``j`` the triangle's section with the strip
+    ``j - eps <= y <= j + 1 + eps`` spans ``[xmin, xmax]``, and the covered columns are
+    ``ceil(xmin - eps) - 1 .. floor(xmax + eps)``. Columns on a tie (an end within rounding of
+    a pixel border) are decided by the separating-axis test of the square against the
+    triangle (the square's two axes, the triangle's three edge normals). Cost: the rows and
+    the pixels covered, not the bounding box.
 
     Parameters
     ----------
@@ -42,6 +67,8 @@ def sat_pixels(X, resolution, eps=0.0, chunk=_CHUNK):
         Grid size ``R``: pixels outside ``[0, R)^2`` are left out (None: no clipping).
     eps : float
         Grow every square by this many pixels on each side (0: exact test).
+    chunk : int
+        About how many pixels each chunk holds.
 
     Yields
     ------
@@ -49,35 +76,37 @@ def sat_pixels(X, resolution, eps=0.0, chunk=_CHUNK):
     i, j : (n,) int64 column and row of the pixel (each ``(t, i, j)`` once over all chunks)
     """
     R = np.iinfo(np.int64).max // 4 if resolution is None else int(resolution)
-    lo = _min3(X)
-    hi = _max3(X)
+    X = np.asarray(X, dtype=np.float64).reshape(-1, 3, 2)
+    eps = float(eps)
     # the two square axes: pixel i meets [lo, hi] iff i <= hi and i + 1 >= lo
-    i0 = np.maximum(np.ceil(lo[:, 0] - eps) - 1, 0).astype(np.int64)
-    j0 = np.maximum(np.ceil(lo[:, 1] - eps) - 1, 0).astype(np.int64)
-    i1 = np.minimum(np.floor(hi[:, 0] + eps), R - 1).astype(np.int64)
-    j1 = np.minimum(np.floor(hi[:, 1] + eps), R - 1).astype(np.int64)
+    i0, i1, j0, j1 = _box(_min3(X), _max3(X), -eps, -1, eps, R)
     # the three outward edge normals n_k (zero for coincident corners): the triangle projects
     # to [pmin_k, pmax_k], the square centred at c to c.n_k +- rad_k. With the box, the tests
     # c.n_k - rad_k <= pmax_k are the whole SAT: for a triangle of nonzero area the
     # opposite-side tests are implied, and a zero-area triangle has edges in both directions
     # along its line, so each side of the line is tested by one of them.
-    E = np.roll(X, -1, axis=1) - X  # (m, 3, 2)
-    o = np.sign(E[:, 0, 0] * E[:, 1, 1] - E[:, 0, 1] * E[:, 1, 0])
-    o[o == 0] = 1
-    N = o[:, None, None] * np.stack([E[..., 1], -E[..., 0]], axis=-1)
-    nx, ny = N[..., 0], N[..., 1]  # (m, 3)
-    proj = np.stack([nx * X[:, l, None, 0] + ny * X[:, l, None, 1] for l in range(3)], axis=1)
-    pmax = _max3(proj) + (0.5 + eps) * (np.abs(nx) + np.abs(ny))  # (m, 3)
-    for t, ci, cj, valid, _ in _grouped_boxes(i0, i1, j0, j1, None, chunk):
-        cx = ci + 0.5
-        cy = cj + 0.5
-        ok = valid
+    with np.errstate(invalid="ignore", over="ignore"):  # non-finite triangles cover nothing
+        E = np.roll(X, -1, axis=1) - X  # (m, 3, 2)
+        o = np.sign(E[:, 0, 0] * E[:, 1, 1] - E[:, 0, 1] * E[:, 1, 0])
+        o[o == 0] = 1
+        N = o[:, None, None] * np.stack([E[..., 1], -E[..., 0]], axis=-1)
+        nx, ny = N[..., 0], N[..., 1]  # (m, 3)
+        proj = np.stack([nx * X[:, l, None, 0] + ny * X[:, l, None, 1] for l in range(3)], axis=1)
+        pmax = _max3(proj) + (0.5 + eps) * (np.abs(nx) + np.abs(ny))  # (m, 3)
+
+    def test(t, i, j):
+        # the edge-normal tests at the square's centre c (the box test holds: i, j in the box)
+        cx = i + 0.5
+        cy = j + 0.5
+        ok = np.ones(len(t), dtype=bool)
         for k in range(3):
-            # s = c . n_k, as a sum of a row term and a column term (one full-size add)
-            s = cx * nx[t, k, None, None] + cy * ny[t, k, None, None]
-            ok_k = s <= pmax[t, k, None, None]
-            ok = ok_k if ok is None else ok & ok_k
-        yield _emit(t, ci, cj, ok)
+            ok &= cx * nx[t, k] + cy * ny[t, k] <= pmax[t, k]
+        return ok
+
+    def section(S, j):
+        return strip_range(S, j - eps, j + 1.0 + eps)
+
+    yield from span_pixels(X, i0, i1, j0, j1, section, (-1.0 - eps, eps), test, chunk)
 
 
 def _corners(P, F, resolution):
@@ -89,10 +118,10 @@ def _corners(P, F, resolution):
 def conservative_pixels(P, F, resolution, return_faces=False):
     """Pixels whose closed square meets a closed triangle (exact conservative rasterization).
 
-    Separating-axis test of each triangle against each pixel square of its bounding box,
-    over the square's two axes and the triangle's three edge normals; zero-area triangles
-    cover the pixels their segments or points touch. Vectorized over all candidate pixels,
-    in bounded chunks.
+    The section of each triangle with each pixel row gives a run of pixels (`sat_pixels`);
+    ties on pixel borders go through the separating-axis test over the square's two axes
+    and the triangle's three edge normals. Zero-area triangles cover the pixels their
+    segments or points touch. Vectorized over all rows, in bounded chunks.
 
     Parameters
     ----------
@@ -120,21 +149,52 @@ def conservative_pixels(P, F, resolution, return_faces=False):
     array([0])
     """
     R = int(resolution)
-    return _pixels_out(sat_pixels(_corners(P, F, R), R), R, return_faces)
+    return _pixels_out(pixel_chunks(P, F, R), R, return_faces)
+
+
+def pixel_chunks(P, F, resolution, rule="conservative"):
+    """The (face, pixel) pairs of `conservative_pixels` or `center_coverage`, chunk by chunk.
+
+    For folding the pairs into per-pixel images without holding them all (a fan of
+    slivers has many per pixel).
+
+    Parameters
+    ----------
+    P : (k, 2) float64
+    F : (m, 3) int64
+    resolution : int
+    rule : {"conservative", "center"}
+
+    Yields
+    ------
+    faces : (n,) int64
+    pixels : (n,) int64
+        Flat indices ``j * R + i``; each (pixel, face) pair once over all chunks.
+    """
+    R = int(resolution)
+    X = _corners(P, F, R)
+    chunks = sat_pixels(X, R) if rule == "conservative" else _center_pixels(X, R)
+    for t, i, j in chunks:
+        yield t, j * R + i
 
 
 def _pixels_out(chunks, R, return_faces):
-    """Flat indices from (t, i, j) chunks: unique through a bitmap, or (pixel, face) pairs."""
+    """Flat indices from (face, pixel) chunks: unique through a bitmap, or (pixel, face) pairs."""
     if return_faces:
         pix, tri = [np.zeros(0, dtype=np.int64)], [np.zeros(0, dtype=np.int64)]
-        for t, i, j in chunks:
-            pix.append(j * R + i)
+        for t, p in chunks:
+            pix.append(p)
             tri.append(t)
         return np.concatenate(pix), np.concatenate(tri)
-    hit = np.zeros(R * R, dtype=bool)  # a bitmap is faster than sorting
-    for t, i, j in chunks:
-        hit[j * R + i] = True
-    return np.flatnonzero(hit)
+    return np.flatnonzero(_bitmap(chunks, R))
+
+
+def _bitmap(chunks, R):
+    """(R * R,) bool: the pixels of (face, pixel) chunks (a bitmap is faster than sorting)."""
+    hit = np.zeros(R * R, dtype=bool)
+    for _, p in chunks:
+        hit[p] = True
+    return hit
 
 
 def center_coverage(P, F, resolution, return_faces=False):
@@ -159,36 +219,44 @@ def center_coverage(P, F, resolution, return_faces=False):
         Only with `return_faces`.
     """
     R = int(resolution)
-    return _pixels_out(_center_pixels(_corners(P, F, R), R), R, return_faces)
+    return _pixels_out(pixel_chunks(P, F, R, "center"), R, return_faces)
 
 
-def _center_pixels(X, R):
-    """Chunks (t, i, j) of the pixels of an R x R grid whose centre is in triangle t of X (m, 3, 2)."""
-    lo = _min3(X)
-    hi = _max3(X)
+def _center_pixels(X, R, chunk=_CHUNK):
+    """Chunks (t, i, j) of the pixels of an R x R grid whose centre is in triangle t of X (m, 3, 2).
+
+    Row by row: the triangle meets the centre line ``y = j + 0.5`` on ``[xmin, xmax]``, which
+    holds the centres of columns ``ceil(xmin - 0.5) .. floor(xmax - 0.5)``; centres on a tie
+    are decided by the triangle's edge functions.
+    """
+    X = np.asarray(X, dtype=np.float64).reshape(-1, 3, 2)
     # centres c = i + 0.5 inside [lo, hi]
-    i0 = np.maximum(np.ceil(lo[:, 0] - 0.5), 0).astype(np.int64)
-    j0 = np.maximum(np.ceil(lo[:, 1] - 0.5), 0).astype(np.int64)
-    i1 = np.minimum(np.floor(hi[:, 0] - 0.5), R - 1).astype(np.int64)
-    j1 = np.minimum(np.floor(hi[:, 1] - 0.5), R - 1).astype(np.int64)
-    D = np.roll(X, -1, axis=1) - X  # edge vectors b - a, (m, 3, 2)
-    # orient every triangle counter-clockwise, so inside means all edge functions >= 0;
-    # zero-area triangles keep their centres with all edge functions == 0
-    o = np.sign(D[:, 0, 0] * D[:, 1, 1] - D[:, 0, 1] * D[:, 1, 0])
-    flat = o == 0
-    o[flat] = 1
-    D = D * o[:, None, None]
-    off = D[..., 0] * X[..., 1] - D[..., 1] * X[..., 0]  # (m, 3)
-    for t, ci, cj, valid, two_sided in _grouped_boxes(i0, i1, j0, j1, flat):
-        cx = ci + 0.5
-        cy = cj + 0.5
-        ok = valid
+    i0, i1, j0, j1 = _box(_min3(X), _max3(X), -0.5, 0, -0.5, R)
+    with np.errstate(invalid="ignore", over="ignore"):  # non-finite triangles cover nothing
+        D = np.roll(X, -1, axis=1) - X  # edge vectors b - a, (m, 3, 2)
+        # orient every triangle counter-clockwise, so inside means all edge functions >= 0;
+        # zero-area triangles keep their centres with all edge functions == 0
+        o = np.sign(D[:, 0, 0] * D[:, 1, 1] - D[:, 0, 1] * D[:, 1, 0])
+        flat = o == 0
+        o[flat] = 1
+        D = D * o[:, None, None]
+        off = D[..., 0] * X[..., 1] - D[..., 1] * X[..., 0]  # (m, 3)
+
+    def test(t, i, j):
+        cx = i + 0.5
+        cy = j + 0.5
+        two_sided = flat[t]
+        ok = np.ones(len(t), dtype=bool)
         for k in range(3):
             # edge function cross(b - a, c - a) = D_x c_y - D_y c_x - off
-            e = (D[t, k, 0, None, None] * cy - off[t, k, None, None]) - D[t, k, 1, None, None] * cx
-            ok_k = (e == 0) if two_sided else (e >= 0)
-            ok = ok_k if ok is None else ok & ok_k
-        yield _emit(t, ci, cj, ok)
+            e = (D[t, k, 0] * cy - off[t, k]) - D[t, k, 1] * cx
+            ok &= np.where(two_sided, e == 0, e >= 0)
+        return ok
+
+    def section(S, j):
+        return line_range(S, j + 0.5)
+
+    yield from span_pixels(X, i0, i1, j0, j1, section, (-0.5, -0.5), test, chunk)
 
 
 def atlas_pixel_report(UV, FUV, chart, resolution, padding):
@@ -230,24 +298,35 @@ def atlas_pixel_report(UV, FUV, chart, resolution, padding):
     p = int(padding)
     FUV = np.asarray(FUV, dtype=np.int64).reshape(-1, 3)
     chart = np.asarray(chart, dtype=np.int64).reshape(-1)
-    pix, face = conservative_pixels(UV, FUV, R, return_faces=True)
-    lab = chart[face].astype(np.int32)
+    lab = chart.astype(np.int32)
+    # one chart alone never overlaps (its two label images agree on every window), so only
+    # the covered pixels are needed; the (pixel, face) pairs are folded in chunk by chunk,
+    # never held (a fan of slivers has many per pixel)
+    several = len(np.unique(lab)) > 1
     big = np.iinfo(np.int32).max  # exact as the filters' float cval
-    hi = np.full(R * R, -1, dtype=np.int32)
-    lo = np.full(R * R, big, dtype=np.int32)
-    np.maximum.at(hi, pix, lab)
-    np.minimum.at(lo, pix, lab)
-    hi = hi.reshape(R, R)
-    lo = lo.reshape(R, R)
-    covered = hi >= 0
-    if p > 0:
-        hi = ndimage.maximum_filter(hi, size=2 * p + 1, mode="constant", cval=-1)
-        lo = ndimage.minimum_filter(lo, size=2 * p + 1, mode="constant", cval=big)
-    overlapping = int(np.count_nonzero(covered & (hi > lo)))
+    covered = np.zeros(R * R, dtype=bool)
+    if several:
+        hi = np.full(R * R, -1, dtype=np.int32)
+        lo = np.full(R * R, big, dtype=np.int32)
+    for t, pix in pixel_chunks(UV, FUV, R):
+        covered[pix] = True
+        if several:
+            np.maximum.at(hi, pix, lab[t])
+            np.minimum.at(lo, pix, lab[t])
+    covered = covered.reshape(R, R)
+    overlapping = 0
+    if several:
+        hi = hi.reshape(R, R)
+        lo = lo.reshape(R, R)
+        if p > 0:
+            hi = ndimage.maximum_filter(hi, size=2 * p + 1, mode="constant", cval=-1)
+            lo = ndimage.minimum_filter(lo, size=2 * p + 1, mode="constant", cval=big)
+        overlapping = int(np.count_nonzero(covered & (hi > lo)))
+        hi = lo = None  # freed before the centre bitmap
     used = np.unique(FUV)
     Q = np.asarray(UV, dtype=np.float64)[used]
     oob = int(np.count_nonzero(((Q < -1e-9) | (Q > 1 + 1e-9)).any(axis=1)))
-    util = len(center_coverage(UV, FUV, R)) / float(R * R)
+    util = np.count_nonzero(_bitmap(pixel_chunks(UV, FUV, R, "center"), R)) / float(R * R)
     return {
         "overlapping_pixels": overlapping,
         "utilization": util,

@@ -1,16 +1,20 @@
 """A vectorized z-buffer rasterizer: which face is seen at every pixel centre, and where on it.
 
-Every face is tested against the pixel centres of its screen bounding box (grouped by box
-size, `uvtool.geometry.boxes`); a centre inside or on the edge of the projected triangle is
-a candidate. The z-test is one ``np.minimum.at`` over 64-bit keys ``(depth, face id)``: the
-float32 depth's bits in the high word (non-negative floats order like their bit patterns)
-and the face id in the low word, so the nearest face wins and exact ties go to the lowest
-face id. The result depends on nothing but the input: deterministic.
+Every face is cut into the pixel rows it spans (`uvtool.raster.spans`): on each row the
+projected triangle meets the centre line on an interval, whose pixel centres are the
+candidates (a centre inside or on the edge of the triangle); a centre within rounding of an
+interval end is decided by the face's edge functions, the ones `interpolate` uses. The
+cost is the rows and pixels a face covers, not its bounding box (slivers, fans).
+
+The z-test is one ``np.minimum.at`` over 64-bit keys ``(depth, face id)``: the float32
+depth's bits in the high word (non-negative floats order like their bit patterns) and the
+face id in the low word, so the nearest face wins and exact ties go to the lowest face id.
+The result depends on nothing but the input: deterministic.
 """
 
 import numpy as np
 
-from .boxes import grouped_boxes
+from .spans import line_range, span_pixels
 
 _EMPTY = np.iinfo(np.uint64).max
 #: pixels interpolated at once
@@ -98,18 +102,19 @@ def rasterize(P, key, F, width, height, setup=None):
     # depth as a plane over the screen, z = zx x + zy y + z0 (corner c's weight is e_{c+1})
     Zr = Z[:, [2, 0, 1]] * inv[:, None]
     zx, zy, z0 = -(B * Zr).sum(axis=1), (A * Zr).sum(axis=1), -(C * Zr).sum(axis=1)
-    for t, ci, cj, valid, _ in grouped_boxes(i0, i1, j0, j1):
-        cx = ci + 0.5
-        cy = cj + 0.5
-        ok = valid
+
+    def test(f, i, j):
+        cx = i + 0.5
+        cy = j + 0.5
+        ok = np.ones(len(f), dtype=bool)
         for k in range(3):
-            ek = (A[t, k, None, None] * cy - C[t, k, None, None]) - B[t, k, None, None] * cx
-            ok = (ek >= 0) if ok is None else ok & (ek >= 0)
-        a, y, x = np.nonzero(ok)
-        if not len(a):
-            continue
-        f = t[a]
-        px, py = ci[a, 0, x], cj[a, y, 0]
+            ok &= (A[f, k] * cy - C[f, k]) - B[f, k] * cx >= 0
+        return ok
+
+    def section(S, j):
+        return line_range(S, j + 0.5)
+
+    for f, px, py in span_pixels(X, i0, i1, j0, j1, section, (-0.5, -0.5), test):
         z = zx[f] * (px + 0.5) + zy[f] * (py + 0.5) + z0[f]
         zk = np.maximum(z, 0.0).astype(np.float32).view(np.uint32).astype(np.uint64)
         np.minimum.at(buf, py * W + px, (zk << np.uint64(32)) | f.astype(np.uint64))
@@ -146,7 +151,7 @@ def interpolate(face, setup, q, attributes):
     Everything a pixel needs from its face is packed in one column per visible face and
     gathered once: random access over the faces is what costs, not the arithmetic.
     """
-    h, w = face.shape
+    w = face.shape[1]
     flat = face.ravel()
     pix = np.flatnonzero(flat >= 0)
     f = flat[pix]

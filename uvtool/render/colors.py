@@ -36,7 +36,7 @@ def parse_color(text):
     s = str(text).strip().lower()
     if s in _NAMED:
         return np.array(_NAMED[s])
-    h = s[1:] if s.startswith("#") else s
+    h = s.removeprefix("#")
     if len(h) == 6 and all(ch in "0123456789abcdef" for ch in h):
         return np.array([int(h[k:k + 2], 16) for k in (0, 2, 4)]) / 255.0
     try:

@@ -1,6 +1,6 @@
 """2D drawing on float RGB images: segments, text, colour bars, downsampling, tiling.
 
-Segments are drawn by dense point sampling (vectorized over all segments at once); text
+Segments are drawn by dense point sampling (vectorized, in blocks of bounded size); text
 goes through Pillow's built-in scalable font (no font files needed). Images are
 ``(h, w, 3)`` float arrays in [0, 1], row 0 at the top.
 """
@@ -8,6 +8,9 @@ goes through Pillow's built-in scalable font (no font files needed). Images are
 import numpy as np
 
 from .colors import colormap_lut
+
+#: segment samples drawn at once
+_SAMPLES = 1 << 20
 
 
 def segment_mask(P0, P1, height, width, thickness=1):
@@ -33,20 +36,29 @@ def segment_mask(P0, P1, height, width, thickness=1):
     P0, P1 = P0[ok], P1[ok]
     if not len(P0):
         return mask
+    D = P1 - P0
     # two samples per pixel of length: every pixel the segment crosses gets one
-    n = np.ceil(2 * np.abs(P1 - P0).max(axis=1)).astype(np.int64) + 1
+    n = np.ceil(2 * np.abs(D).max(axis=1)).astype(np.int64) + 1
     n = np.minimum(n, 4 * (height + width))
-    seg = np.repeat(np.arange(len(P0)), n)
-    start = np.cumsum(n) - n
-    t = (np.arange(n.sum()) - start[seg]) / np.maximum(n[seg] - 1, 1)
-    Q = P0[seg] + t[:, None] * (P1[seg] - P0[seg])
     off = np.arange(thickness) - (thickness - 1) / 2.0
-    for dx in off:
-        for dy in off:
-            i = np.floor(Q[:, 0] + dx).astype(np.int64)
-            j = np.floor(Q[:, 1] + dy).astype(np.int64)
-            inside = (i >= 0) & (i < width) & (j >= 0) & (j < height)
-            mask[j[inside], i[inside]] = True
+    flat = mask.reshape(-1)
+    # segments in groups of about _SAMPLES samples: memory stays bounded (a fan's long
+    # spokes have millions), and the blocks stay in cache
+    start = np.cumsum(n) - n
+    cuts = np.unique(np.searchsorted(start, np.arange(0, start[-1] + n[-1], _SAMPLES)))
+    for g0, g1 in zip(cuts, np.r_[cuts[1:], len(n)]):
+        cnt = n[g0:g1]
+        seg = np.repeat(np.arange(g0, g1), cnt)
+        k = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        t = k / np.maximum(n[seg] - 1, 1)
+        Qx = P0[seg, 0] + t * D[seg, 0]
+        Qy = P0[seg, 1] + t * D[seg, 1]
+        for dx in off:
+            i = np.floor(Qx + dx).astype(np.int64)
+            for dy in off:
+                j = np.floor(Qy + dy).astype(np.int64)
+                inside = (i >= 0) & (i < width) & (j >= 0) & (j < height)
+                flat[j[inside] * width + i[inside]] = True
     return mask
 
 
@@ -72,7 +84,7 @@ def draw_text(img, text, xy, size, color=(0.0, 0.0, 0.0), anchor="la"):
 
     h, w = img.shape[:2]
     layer = Image.new("L", (w, h), 0)
-    ImageDraw.Draw(layer).text(tuple(int(round(c)) for c in xy), str(text), fill=255,
+    ImageDraw.Draw(layer).text(tuple(round(c) for c in xy), str(text), fill=255,
                                font=_font(size), anchor=anchor)
     a = np.asarray(layer, dtype=np.float64)[..., None] / 255.0
     img[:] = img * (1 - a) + np.asarray(color, dtype=np.float64) * a

@@ -8,12 +8,12 @@ edges), flipped faces in `FLIP_COLOR` and pixels that two charts cover in `OVERL
 
 import numpy as np
 
-from ..raster.coverage import center_coverage
 from ..errors import InputError
 from ..metrics.atlas import flipped_faces
+from ..raster.coverage import pixel_chunks
+from ..raster.zbuffer import rasterize
 from .colors import CHECKER_DARK, CHECKER_LIGHT, FLIP_COLOR, OVERLAP_COLOR
 from .draw import downsample, segment_mask
-from ..raster.zbuffer import rasterize
 from .scene import face_colors, key_strip
 
 #: outside every face
@@ -80,11 +80,17 @@ def overlap_pixels(UV, FUV, chart, resolution):
         Image rows top (v = 1) to bottom.
     """
     R = int(resolution)
-    pix, face = center_coverage(UV, FUV, R, return_faces=True)
-    pairs = np.unique(pix * (int(chart.max(initial=0)) + 1) + chart[face])
-    p = pairs // (int(chart.max(initial=0)) + 1)
-    many = np.bincount(p, minlength=R * R) >= 2
-    return many.reshape(R, R)[::-1]
+    chart = np.asarray(chart, dtype=np.int64).reshape(-1)
+    if not len(chart) or chart.min() == chart.max():
+        return np.zeros((R, R), dtype=bool)  # one chart overlaps no other
+    # two or more charts at a pixel: its smallest and largest chart differ (folded chunk by
+    # chunk, the (pixel, face) pairs are never all held)
+    lo = np.full(R * R, np.iinfo(np.int64).max)
+    hi = np.full(R * R, np.iinfo(np.int64).min)
+    for face, pix in pixel_chunks(UV, FUV, R, "center"):
+        np.minimum.at(lo, pix, chart[face])
+        np.maximum.at(hi, pix, chart[face])
+    return (hi > lo).reshape(R, R)[::-1]
 
 
 def layout_image(V, F, UV, FUV=None, size=1024, background="checker", color_by="stretch",

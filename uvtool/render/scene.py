@@ -11,14 +11,21 @@ into one image; a metric adds a colour bar (or a legend) on the right.
 import numpy as np
 
 from ..errors import InputError
+from ..geometry.measures import face_normals
 from ..metrics.atlas import flipped_faces
 from ..metrics.registry import FACE_METRICS
-from ..geometry.measures import face_normals
-from .camera import GRID_VIEWS, frame, parse_view
-from .colors import (CHECKER_DARK, CHECKER_LIGHT, FLIP_COLOR, NAN_COLOR, OK_COLOR,
-                     apply_colormap, categorical_colors)
-from .draw import colorbar, downsample, draw_text, legend, tile
 from ..raster.zbuffer import edge_setup, interpolate, rasterize
+from .camera import GRID_VIEWS, frame, parse_view
+from .colors import (
+    CHECKER_DARK,
+    CHECKER_LIGHT,
+    FLIP_COLOR,
+    NAN_COLOR,
+    OK_COLOR,
+    apply_colormap,
+    categorical_colors,
+)
+from .draw import colorbar, downsample, draw_text, legend, tile
 
 
 def vertex_normals(V, F):
