@@ -304,3 +304,17 @@ def test_row_blocks_and_runs_enumerate_each_row_and_pixel_once():
         assert len(r) < 5 + 15
         got += list(zip(r.tolist(), i.tolist()))
     assert got == want
+
+
+def test_triangle_blocks_and_small_chunks_give_the_same_pixels(monkeypatch):
+    """Triangles are set up in blocks (bounded memory for a million boundary pieces); blocks
+    and chunks smaller than one triangle's run change nothing."""
+    import uvtool.raster.coverage as coverage
+
+    rng = np.random.default_rng(5)
+    X = _triangles(rng, 40, 30, "sliver")
+    whole = _triples(sat_pixels(X, 30, 1e-6))
+    centres = _triples(coverage._center_pixels(X, 30))
+    monkeypatch.setattr(coverage, "TRIANGLE_BLOCK", 3)
+    assert _triples(sat_pixels(X, 30, 1e-6, chunk=5)) == whole
+    assert _triples(coverage._center_pixels(X, 30, chunk=5)) == centres

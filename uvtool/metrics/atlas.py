@@ -9,12 +9,12 @@ windings are inconsistent (see :func:`atlas_metrics`).
 
 import numpy as np
 from scipy.sparse.csgraph import breadth_first_order, connected_components
-from scipy.spatial import cKDTree
 
 from ..geometry.measures import doublearea, signed_doublearea_2d, unit_box
 from ..topology.adjacency import face_adjacency, face_graph
 from ..topology.edges import boundary_edges, directed_edges, unique_edges
-from .distortion import finite_or_none, segments_intersect, distortion_metrics
+from ..raster.crossings import crossing_pairs
+from .distortion import distortion_metrics, finite_or_none
 
 
 def _labels_by_lowest_face(labels):
@@ -105,9 +105,9 @@ def _charts_with_self_overlap(UV, FUV, labels, nc):
 
     Vectorized over charts: UV vertices are welded by (chart, coordinates), so
     duplicated coordinates do not count as crossings and charts never share a
-    vertex; candidate pairs come from one k-d tree on edge midpoints scaled per
-    chart by the chart's longest boundary edge and lifted apart by chart along a
-    third axis, so only edges of the same chart that may meet are tested.
+    vertex; candidate pairs come from one grid per chart
+    (`uvtool.raster.crossings.crossing_pairs`), so only edges of the same chart that
+    may meet are tested.
     """
     m = len(FUV)
     lab3 = np.repeat(labels, 3)
@@ -125,22 +125,9 @@ def _charts_with_self_overlap(UV, FUV, labels, nc):
     E = boundary_edges(Fw)
     if len(E) < 2:
         return 0
-    P, Q = wuv[E[:, 0]], wuv[E[:, 1]]
     c = wlab[E[:, 0]]
-    length = np.linalg.norm(Q - P, axis=1)
-    rmax = np.zeros(nc)
-    np.maximum.at(rmax, c, length)
-    rmax[rmax <= 0] = 1.0
-    mid = 0.5 * (P + Q) / rmax[c][:, None]
-    pts = np.column_stack([mid, 3.0 * c])  # charts 3 apart: beyond the search radius
-    pairs = cKDTree(pts).query_pairs(1 + 1e-9, output_type="ndarray")
-    if len(pairs) == 0:
-        return 0
-    i, j = pairs[:, 0], pairs[:, 1]
-    share = (E[i, 0] == E[j, 0]) | (E[i, 0] == E[j, 1]) | (E[i, 1] == E[j, 0]) | (E[i, 1] == E[j, 1])
-    i, j = i[~share], j[~share]
-    hit = segments_intersect(P[i], Q[i], P[j], Q[j])
-    return int(len(np.unique(c[i[hit]])))
+    i, _ = crossing_pairs(wuv[E[:, 0]], wuv[E[:, 1]], group=c, E=E)
+    return int(len(np.unique(c[i])))
 
 
 def _orientation(V, F, UV, FUV, degenerate_tol):
@@ -251,7 +238,9 @@ def atlas_metrics(V, F, UV, FUV=None, degenerate_tol=1e-12):
         seam_length=seam_len,
         seam_length_relative=float(seam_unit / np.sqrt(area)) if area > 0 else None,
         uv_in_unit_square=bool(used.size == 0 or (used.min() >= -1e-9 and used.max() <= 1 + 1e-9)),
-        charts_with_self_overlap=_charts_with_self_overlap(UV, FUV, labels, nc),
+        # one chart: its own crossings are the atlas's, counted above with the same weld
+        charts_with_self_overlap=(int(out["boundary_self_intersections"] > 0) if nc == 1
+                                  else _charts_with_self_overlap(UV, FUV, labels, nc)),
     )
     return out
 

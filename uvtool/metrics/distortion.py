@@ -8,7 +8,8 @@ map, which Sander et al. 2001 measure, has singular values ``1/s2 >= 1/s1``.
 import numpy as np
 from ..geometry import local_gradients, singular_values_2x2
 from ..geometry.measures import doublearea, signed_doublearea_2d, unit_box
-from ..geometry.segments import edge_crossings, segments_intersect  # noqa: F401 (segments_intersect: re-exported)
+from ..geometry.segments import segments_intersect  # noqa: F401 (re-exported)
+from ..raster.crossings import edge_crossings
 from ..topology import boundary_edges
 
 
@@ -46,9 +47,8 @@ def boundary_self_intersections(UV, FUV, weld=True):
     The boundary is that of the UV mesh (faces `FUV`), so seams count as
     boundary. UV indices with identical coordinates are merged first (files often
     duplicate vt, e.g. where only normals differ), so coincident copies of an edge
-    are not counted as crossing. Candidate pairs come from a k-d tree on edge
-    midpoints: two segments that meet have midpoints no farther apart than the
-    longest edge (`uvtool.geometry.segments.edge_crossings`). ``weld=False`` skips the
+    are not counted as crossing. Candidate pairs come from a grid the edges are
+    rasterized into (`uvtool.raster.crossings.edge_crossings`). ``weld=False`` skips the
     merge (a chart's own map has no copies).
     """
     if weld:

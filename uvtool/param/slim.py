@@ -11,7 +11,7 @@ from ..geometry import jacobians, local_gradients, svd_2x2
 from ..geometry.jacobian import gram
 from ..errors import UvtoolError
 from ..geometry.measures import signed_doublearea_2d
-from ..geometry.segments import edge_crossings
+from ..raster.crossings import edge_crossings
 from ..solvers import SPDSolver, TripletPattern
 from ..topology import boundary_edges
 from .lscm import lscm

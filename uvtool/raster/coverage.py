@@ -27,6 +27,11 @@ from .spans import CHUNK as _CHUNK
 from .spans import line_range, span_pixels, strip_range
 
 
+#: triangles set up at once: the per-triangle scan setup (a few hundred bytes each) of a
+#: million boundary pieces or sliver triangles would otherwise take gigabytes
+TRIANGLE_BLOCK = 1 << 16
+
+
 def _min3(A):
     return np.minimum(np.minimum(A[:, 0], A[:, 1]), A[:, 2])
 
@@ -77,7 +82,13 @@ def sat_pixels(X, resolution, eps=0.0, chunk=_CHUNK):
     """
     R = np.iinfo(np.int64).max // 4 if resolution is None else int(resolution)
     X = np.asarray(X, dtype=np.float64).reshape(-1, 3, 2)
-    eps = float(eps)
+    for b in range(0, len(X), TRIANGLE_BLOCK):
+        for t, i, j in _sat_block(X[b:b + TRIANGLE_BLOCK], R, float(eps), chunk):
+            yield t + b, i, j
+
+
+def _sat_block(X, R, eps, chunk):
+    """`sat_pixels` of one block of triangles."""
     # the two square axes: pixel i meets [lo, hi] iff i <= hi and i + 1 >= lo
     i0, i1, j0, j1 = _box(_min3(X), _max3(X), -eps, -1, eps, R)
     # the three outward edge normals n_k (zero for coincident corners): the triangle projects
@@ -230,6 +241,13 @@ def _center_pixels(X, R, chunk=_CHUNK):
     are decided by the triangle's edge functions.
     """
     X = np.asarray(X, dtype=np.float64).reshape(-1, 3, 2)
+    for b in range(0, len(X), TRIANGLE_BLOCK):
+        for t, i, j in _center_block(X[b:b + TRIANGLE_BLOCK], R, chunk):
+            yield t + b, i, j
+
+
+def _center_block(X, R, chunk):
+    """`_center_pixels` of one block of triangles."""
     # centres c = i + 0.5 inside [lo, hi]
     i0, i1, j0, j1 = _box(_min3(X), _max3(X), -0.5, 0, -0.5, R)
     with np.errstate(invalid="ignore", over="ignore"):  # non-finite triangles cover nothing

@@ -187,6 +187,7 @@ def runs(lo, hi, chunk=CHUNK):
     n = n[live]
     start = np.cumsum(n) - n
     cuts = np.unique(np.searchsorted(start, np.arange(0, start[-1] + n[-1], chunk)))
+    cuts = cuts[cuts < len(live)]  # (a target past the last run's start lands after it)
     for b0, b1 in zip(cuts, np.r_[cuts[1:], len(live)]):
         cnt = n[b0:b1]
         rr = live[b0:b1]

@@ -483,15 +483,25 @@ class Charts:
         lo, hi = np.minimum(A[:, 1], B[:, 1]), np.maximum(A[:, 1], B[:, 1])
         j0 = np.ceil(lo - 0.5).astype(np.int64)  # rows with lo <= j + 0.5 < hi
         cnt = np.maximum(np.ceil(hi - 0.5).astype(np.int64) - j0, 0)
-        sid = np.repeat(np.arange(len(A)), cnt)
-        if len(sid):
-            jj = j0[sid] + np.arange(len(sid)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
-            a, bb = A[sid], B[sid]
-            xc = a[:, 0] + (jj + 0.5 - a[:, 1]) * (bb[:, 0] - a[:, 0]) / (bb[:, 1] - a[:, 1])
-            c = seg_chart[sid]
-            i0 = np.clip(np.floor(xc + 0.5), 0, W[c]).astype(np.int64)  # first centre right of it
+        if cnt.sum():
             delta = np.zeros(len(canvas), dtype=np.int32)
-            np.add.at(delta, base[c] + (jj + 1) * st[c] + i0, np.where(bb[:, 1] > a[:, 1], -1, 1).astype(np.int32))
+            # segments in blocks of about _CROSSINGS row crossings (long edges cross many rows)
+            ends = np.searchsorted(np.cumsum(cnt), np.arange(_CROSSINGS, int(cnt.sum()) + _CROSSINGS, _CROSSINGS))
+            s0 = 0
+            for s1 in np.unique(np.minimum(np.maximum(ends + 1, 1), len(A))):
+                blk = slice(s0, int(s1))
+                cb = cnt[blk]
+                sid = s0 + np.repeat(np.arange(len(cb)), cb)
+                s0 = int(s1)
+                if not len(sid):
+                    continue
+                jj = j0[sid] + np.arange(len(sid)) - np.repeat(np.cumsum(cb) - cb, cb)
+                a, bb = A[sid], B[sid]
+                xc = a[:, 0] + (jj + 0.5 - a[:, 1]) * (bb[:, 0] - a[:, 0]) / (bb[:, 1] - a[:, 1])
+                c = seg_chart[sid]
+                i0 = np.clip(np.floor(xc + 0.5), 0, W[c]).astype(np.int64)  # first centre right of it
+                np.add.at(delta, base[c] + (jj + 1) * st[c] + i0,
+                          np.where(bb[:, 1] > a[:, 1], -1, 1).astype(np.int32))
             canvas |= np.cumsum(delta, dtype=np.int32) != 0
         d = -(-r // g)
         runs = {}
@@ -504,6 +514,10 @@ class Charts:
                 Bm[:, -1] = False
             runs[c] = _runs(Bm)
         return dims, runs
+
+
+#: row crossings of boundary segments handled at once by the winding count of `footprints`
+_CROSSINGS = 1 << 20
 
 
 def _runs(Bm, p=1):
