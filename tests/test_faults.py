@@ -225,6 +225,21 @@ def big_torus(tmp_path_factory):
     return d / "torus60k.obj"
 
 
+def signal_when(proc, sig, ready, settle):
+    """Send `sig` to `proc` once ``ready(proc)`` holds and `settle` seconds more have passed;
+    returns (proc, its stderr). The whole group is killed if anything goes wrong."""
+    try:
+        assert wait_for(lambda: ready(proc), 120), "the command never got to the point of the signal"
+        time.sleep(settle)
+        os.kill(proc.pid, sig)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    return proc, err
+
+
 def _start(args, env):
     return subprocess.Popen(PY + [str(a) for a in args], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
@@ -242,18 +257,9 @@ def test_signal_mid_run_takes_the_children_and_the_temporaries(big_torus, tmp_pa
 
         args += ["-m", "xatlas"]
         env[FAULT_ENV] = "hang"  # the worker spins as xatlas does on some meshes: surely mid-run
-    proc = _start(args, env)
-    try:
-        # mid-run: the command and its children (2 pool workers, or the xatlas worker) are up
-        need = 3 if mode == "atlas-workers" else 2
-        assert wait_for(lambda: len(live_group(proc.pid)) >= need, 120), "the children never started"
-        time.sleep(0.3)
-        os.kill(proc.pid, sig)
-        _, err = proc.communicate(timeout=30)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+    # mid-run: the command and its children (2 pool workers, or the xatlas worker) are up
+    need = 3 if mode == "atlas-workers" else 2
+    proc, err = signal_when(_start(args, env), sig, lambda p: len(live_group(p.pid)) >= need, settle=0.3)
     assert wait_for(lambda: not live_group(proc.pid), GONE_WITHIN), f"left running: {live_group(proc.pid)}"
     assert os.listdir(out) == []  # no output, no temporary
     if sig == signal.SIGKILL:
@@ -334,15 +340,7 @@ def test_signal_to_batch_stops_its_jobs(big_torus, tmp_path, sig):
                 found.append(int(d))
         return found
 
-    try:
-        assert wait_for(lambda: len(jobs()) >= 2, 120), "the jobs never started"
-        time.sleep(1.0)  # their xatlas workers start too
-        os.kill(proc.pid, sig)
-        _, err = proc.communicate(timeout=30)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+    proc, err = signal_when(proc, sig, lambda p: len(jobs()) >= 2, settle=1.0)  # (their xatlas workers start too)
     assert proc.returncode == 128 + sig, err
     assert wait_for(lambda: not jobs(), GONE_WITHIN), f"jobs left running: {jobs()}"
     time.sleep(0.5)

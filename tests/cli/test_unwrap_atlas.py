@@ -115,15 +115,15 @@ def test_a_broken_guarantee_is_refused_and_nothing_written(capfd, tmp_path, toru
     """The checks run on the result before writing: a packer that stacks two charts is caught."""
     import uvtool.atlas.pack as pack
 
-    real = pack.pack_charts
+    real = pack.pack_chart_arrays
 
     def stacked(charts, **kw):
-        placed, info = real(charts, **kw)
-        placed[1] = placed[1] - placed[1].mean(axis=0) + placed[0].mean(axis=0)  # on top of chart 0
-        placed[1] = placed[1].clip(0, 1)
-        return placed, info
+        UV, info = real(charts, **kw)
+        a, b = slice(*charts.voff[0:2]), slice(*charts.voff[1:3])
+        UV[b] = (UV[b] - UV[b].mean(axis=0) + UV[a].mean(axis=0)).clip(0, 1)  # chart 1 on top of chart 0
+        return UV, info
 
-    monkeypatch.setattr(pack, "pack_charts", stacked)
+    monkeypatch.setattr(pack, "pack_chart_arrays", stacked)
     out = tmp_path / "o.obj"
     code, _, err = run(capfd, "unwrap", torus_obj, "-o", out, "--report", tmp_path / "r.json")
     assert code == 1

@@ -30,9 +30,10 @@ class LazyGroup(click.Group):
 def cli(ctx, verbose, quiet):
     """UV unwrapping, shape interpolation and deformation of triangle meshes, with images.
 
-    Exit codes: 0 success; 1 processing failed; 2 usage or input error
-    (unreadable or invalid file, unsupported topology). Errors are one line on
-    stderr; no output file is written on failure. -v/-q work before or after
+    Exit codes: 0 success; 1 processing failed (or an output could not be
+    written); 2 usage or input error (unreadable or invalid file, unsupported
+    topology, an output folder missing or read-only); 130 Ctrl-C, 143 SIGTERM.
+    Errors are one line on stderr; no output file is written on failure. -v/-q work before or after
     the command's name. Shell completion: eval "$(_UVTOOL_COMPLETE=bash_source uvtool)"
     (zsh_source, fish_source for those shells).
     """

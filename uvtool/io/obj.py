@@ -38,7 +38,10 @@ def _fast_numbers(text, rows, width, dtype):
         return None
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # a short parse is detected by the count
-        A = np.fromstring(text, dtype=dtype, sep=" ")
+        try:
+            A = np.fromstring(text, dtype=dtype, sep=" ")
+        except ValueError:  # (numpy 2 raises where nothing parses)
+            return None
     if A.size != width * rows:
         return None
     return A.reshape(rows, width)
