@@ -30,12 +30,19 @@ same CLI, so both pay the same start-up, reading, measuring and writing), each w
 - ``peak MB``: ``ru_maxrss`` of the rusage that ``os.wait4`` returns for the child. On Linux
   that is the largest peak resident set of the child *or of any descendant it waited for*,
   here the xatlas worker (``python -m uvtool.baselines.xatlas_worker``, run with
-  ``subprocess.run``): the maximum of the two peaks, not their sum (the CLI process is alive,
-  holding the mesh, while the worker runs);
+  ``subprocess.run``) or uvtool's atlas pool workers: the maximum of the peaks, not their sum
+  (the CLI process is alive, holding the mesh, while the workers run). Linux also carries the
+  high-water mark of the process a child is (v)forked from through its exec, so a child's
+  ``ru_maxrss`` is at least the peak of the benchmark process itself: each mesh is therefore
+  generated and written in a separate spawned process, and the benchmark process stays at
+  about 30 MB (its own peak is printed at the end and saved in the JSON as ``parent_peak_mb``,
+  the floor of every peak), well under the CLI's start-up footprint;
 - ``uvtool/xatlas``: ratio of the whole-process times (below 1: uvtool is faster);
 - ``status``: ``ok``, or per tool ``timeout``, ``memory`` (out of memory under the cap),
-  ``crashed`` (killed by a signal) or ``failed`` (non-zero exit), with the last line of its
-  stderr; such a run has no times, and its peak is shown as ``>N`` (reached before it stopped).
+  ``crashed`` (killed by a signal), ``refused`` (exit 2, an input or usage error: an input the
+  tool turns down by design, e.g. more charts than the padded pixels of the resolution hold) or
+  ``failed`` (any other non-zero exit), with the last line of its stderr; such a run has no
+  times, and its peak is shown as ``>N`` (reached before it stopped).
 
 Both reports are built the same way; xatlas's carries a page index per UV vertex (its
 conversion to JSON, about a second per million UV vertices, is inside the CLI's xatlas path
@@ -54,21 +61,27 @@ meshes the in-process times are mostly the ``metrics`` stage (the same code for 
 stretch, pixel-level overlap check), both of which flatten those exponents; the compute /
 generate exponent is the unwrapper's own. ``uvtool faster whole`` / ``in-proc`` /
 ``less memory`` count the sizes (of those both finished) where uvtool's time / peak is lower;
+``failed uvtool/xatlas`` counts the sizes a tool did not finish (refusals listed apart);
 ``below xatlas at every size`` is ``yes`` when both finished every size and uvtool's
 whole-process time was lower at each. With ``--repeat R`` the runs are interleaved (uvtool,
 xatlas, uvtool, ...) and the best time and the largest peak are kept.
+
+``--resolution N`` is passed to both ``uvtool unwrap`` runs (default: the CLI's, 2048);
+``--sizes A,B,...`` replaces the sizes (the family's parameter: corners, triangles, k or
+subdivisions) of every family run, so it is meant for one family at a time.
 
 Usage (the full run takes hours on the largest meshes; ``--quick``, two small sizes per family,
 is a smoke run of one to two minutes)::
 
     python benchmarks/scaling.py [--families fan,fan-corner,soup,grid,scan] [--quick]
-        [--max-faces N] [--repeat R] [--timeout S] [--mem-cap GB] [--scan closed/NAME]
-        [--markdown] [--json FILE] [--workdir DIR]
+        [--sizes A,B,...] [--max-faces N] [--repeat R] [--timeout S] [--mem-cap GB]
+        [--resolution N] [--scan closed/NAME] [--markdown] [--json FILE] [--workdir DIR]
 """
 
 import argparse
 import csv
 import json
+import multiprocessing
 import os
 import resource
 import signal
@@ -185,11 +198,11 @@ def families(scan_name):
         "fan": Family("fan", "corners", [100, 300, 1000, 3000, 10000], [100, 300], lambda n: n, fan),
         "fan-corner": Family("fan-corner", "corners", [100, 300, 1000, 3000, 10000], [100, 300],
                              lambda n: n - 2, fan_corner),
-        "soup": Family("soup", "triangles", [1000, 5000, 20000, 50000, 200000], [1000, 2000], lambda m: m, soup),
+        "soup": Family("soup", "triangles", [1000, 5000, 20000, 50000, 150000, 200000], [1000, 2000], lambda m: m, soup),
         # k = round(sqrt(faces / 2)) for 10k, 50k, 200k, 500k, 2M faces (quick: 2k, 8k)
         "grid": Family("grid", "k", [71, 158, 316, 500, 1000], [32, 63], lambda k: 2 * k * k, grid),
     }
-    path, _, msg = find_scan(scan_name)
+    path, row, msg = find_scan(scan_name)
     if path is None:
         out["scan"] = None
     else:
@@ -210,8 +223,21 @@ def families(scan_name):
                 V, F = subdivide(V, F)
             return V, F
 
-        out["scan"] = Family("scan", "subdiv", [0, 1, 2, 3], [0, 1], lambda s: len(load()[1]) * 4 ** s, make)
+        # the face count from MANIFEST.tsv when it is listed: the benchmark process need not read the mesh
+        out["scan"] = Family("scan", "subdiv", [0, 1, 2, 3], [0, 1],
+                             lambda s: (int(row["faces"]) if row else len(load()[1])) * 4 ** s, make)
     return out, msg
+
+
+def make_mesh(name, param, scan_name, path):
+    """Build one mesh of a family and write it as OBJ; returns (faces, vertices).
+
+    Run in a spawned process (see main): the benchmark process, whose peak every child's
+    ru_maxrss starts from, never holds a mesh."""
+    fams, _ = families(scan_name)
+    V, F = fams[name].make(param)
+    write_obj(path, V, F)
+    return len(F), len(V)
 
 
 # ---------------------------------------------------------------- child processes
@@ -269,6 +295,8 @@ def run_child(cmd, timeout, mem_cap, log_path):
         st, error = "memory", last
     elif "timed out" in last:
         st, error = "timeout", last
+    elif code == 2:  # InputError / usage error: the tool turns the input down (by design)
+        st, error = "refused", f"exit 2" + (f": {last}" if last else "")
     elif code < 0:
         st, error = "crashed", f"signal {signal.Signals(-code).name}" + (f": {last}" if last else "")
     else:
@@ -284,6 +312,8 @@ def unwrap_once(tool, inp, tmp, args):
         if os.path.exists(p):
             os.remove(p)
     cmd = uvtool_command() + ["unwrap", inp, "-o", out, "--report", rep] + (["-m", "xatlas"] if tool == "xatlas" else [])
+    if args.resolution:
+        cmd += ["--resolution", str(args.resolution)]
     r = run_child(cmd, args.timeout, int(args.mem_cap * 2**30) if args.mem_cap else 0,
                   os.path.join(tmp, f"stderr-{tool}.txt"))
     r.update(inproc_s=None, compute_s=None, timings=None, charts=None, mode=None, method=None)
@@ -298,7 +328,9 @@ def unwrap_once(tool, inp, tmp, args):
         info = report.get("method_info") or {}
         compute = info.get("seconds") if tool == "xatlas" else sum(v for k, v in t.items() if k in COMPUTE_STAGES)
         r.update(inproc_s=t["total"], compute_s=compute, timings=t, charts=report.get("charts"),
-                 mode=report.get("mode"), method=report.get("method"), utilization=report.get("utilization"))
+                 mode=report.get("mode"), method=report.get("method"), utilization=report.get("utilization"),
+                 # xatlas may grow its atlas past the resolution asked for (texels, from its worker)
+                 atlas_size=[info["atlas_width"], info["atlas_height"]] if "atlas_width" in info else None)
     return r
 
 
@@ -362,12 +394,14 @@ def summarize(name, entries):
     faster = sum(e["uvtool"]["wall_s"] < e["xatlas"]["wall_s"] for e in both)
     faster_in = sum(e["uvtool"]["inproc_s"] < e["xatlas"]["inproc_s"] for e in both)
     smaller = sum(e["uvtool"]["peak_mb"] < e["xatlas"]["peak_mb"] for e in both)
-    fails = {t: sum(e[t]["status"] != "ok" for e in entries) for t in TOOLS}
+    fails = {t: sum(e[t]["status"] not in ("ok", "refused") for e in entries) for t in TOOLS}
+    refused = {t: sum(e[t]["status"] == "refused" for e in entries) for t in TOOLS}
     return {"family": name, "sizes": len(entries), "both_ok": n, **fit,
             "faster_whole": faster, "faster_inproc": faster_in, "smaller_peak": smaller,
             # "below xatlas at every size": every size ran for both and uvtool was faster at each
             "below_everywhere": n > 0 and n == len(entries) and faster == n,
             "failed_uvtool": fails["uvtool"], "failed_xatlas": fails["xatlas"],
+            "refused_uvtool": refused["uvtool"], "refused_xatlas": refused["xatlas"],
             "ratios": [e["uvtool"]["wall_s"] / e["xatlas"]["wall_s"] for e in both]}
 
 
@@ -384,7 +418,8 @@ def summary_row(s):
     rng = f"{min(s['ratios']):.2f}-{max(s['ratios']):.2f}" if s["ratios"] else "-"
     return [s["family"], f"{s['sizes']} ({n})", e(s["uvtool_inproc_s"]), e(s["uvtool_wall_s"]), e(s["uvtool_compute_s"]),
             e(s["xatlas_inproc_s"]), e(s["xatlas_wall_s"]), e(s["xatlas_compute_s"]), f"{s['faster_whole']}/{n}", f"{s['faster_inproc']}/{n}",
-            f"{s['smaller_peak']}/{n}", rng, f"{s['failed_uvtool']}/{s['failed_xatlas']}",
+            f"{s['smaller_peak']}/{n}", rng, f"{s['failed_uvtool']}/{s['failed_xatlas']}"
+            + (f" (refused {s['refused_uvtool']}/{s['refused_xatlas']})" if s["refused_uvtool"] or s["refused_xatlas"] else ""),
             "yes" if s["below_everywhere"] else "no"]
 
 
@@ -403,11 +438,15 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--families", default="", help="comma-separated subset of fan,fan-corner,soup,grid,scan")
     ap.add_argument("--quick", action="store_true", help="two small sizes per family (a smoke run)")
+    ap.add_argument("--sizes", default="", help="comma-separated sizes (the family's parameter) replacing "
+                    "the default ones of every family run (meant with one family)")
     ap.add_argument("--max-faces", type=int, default=None, help="skip the sizes with more faces than this")
     ap.add_argument("--repeat", type=int, default=1, help="runs per tool and size, interleaved; best time kept")
     ap.add_argument("--timeout", type=float, default=600, help="seconds before a run is killed (default 600)")
     ap.add_argument("--mem-cap", type=float, default=8, help="address-space cap of each run in GB, RLIMIT_AS "
                     "(default 8; 0: none)")
+    ap.add_argument("--resolution", type=int, default=None, help="atlas resolution passed to both "
+                    "`uvtool unwrap` runs (default: the CLI's, 2048)")
     ap.add_argument("--scan", default=DEFAULT_SCAN, help=f"scan mesh, relative to the shared meshes (default {DEFAULT_SCAN})")
     ap.add_argument("--markdown", action="store_true", help="print Markdown tables (for docs/benchmarks.md)")
     ap.add_argument("--json", help="write every raw run, the per-size figures and the summary as JSON")
@@ -415,6 +454,10 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.repeat < 1:
         ap.error("--repeat must be at least 1")
+    try:
+        sizes = [int(x) for x in args.sizes.split(",") if x.strip()]
+    except ValueError:
+        ap.error("--sizes takes comma-separated integers")
 
     fams, scan_msg = families(args.scan)
     names = pick(args.families, list(fams), "family")
@@ -423,16 +466,22 @@ def main(argv=None):
     head += machine_header(("xatlas",))
     head += [f"- command: `python benchmarks/scaling.py {' '.join(argv if argv is not None else sys.argv[1:])}`",
              f"- per run: timeout {args.timeout:g} s, address-space cap "
-             + (f"{args.mem_cap:g} GB" if args.mem_cap else "none") + f", best of {args.repeat}",
+             + (f"{args.mem_cap:g} GB" if args.mem_cap else "none") + f", best of {args.repeat}"
+             + f"; resolution {args.resolution or 2048}" + ("" if args.resolution else " (the CLI's default)"),
              ] + ([f"- {scan_msg}"] if "scan" in names else [])
     print("\n".join(head), flush=True)
 
     records, entries = [], {}
+    spawn = multiprocessing.get_context("spawn")
+
+    def parent_peak():
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
     def dump():
         if args.json:
             with open(args.json, "w") as fh:
-                json.dump({"header": head, "args": vars(args), "records": records, "sizes": entries,
+                json.dump({"header": head, "args": vars(args), "parent_peak_mb": parent_peak(),
+                           "records": records, "sizes": entries,
                            "summary": [summarize(n, entries[n]) for n in entries]}, fh, indent=1)
 
     with tempfile.TemporaryDirectory(prefix="uvtool-scaling-", dir=args.workdir) as tmp:
@@ -442,16 +491,16 @@ def main(argv=None):
                 print(f"\n{scan_msg}", flush=True)
                 continue
             entries[name] = []
-            for param in fam.quick if args.quick else fam.sizes:
+            for param in sizes or (fam.quick if args.quick else fam.sizes):
                 nf = fam.faces(param)
                 if args.max_faces and nf > args.max_faces:
                     print(f"{name} {fam.label}={param}: {nf:,} faces > --max-faces, skipped", file=sys.stderr)
                     continue
-                V, F = fam.make(param)
                 inp = os.path.join(tmp, f"{name}-{param}.obj")
-                write_obj(inp, V, F)
-                nv = len(V)
-                del V, F
+                with spawn.Pool(1) as pool:  # a fresh process per mesh, gone before the runs
+                    made, nv = pool.apply(make_mesh, (name, param, args.scan, inp))
+                if made != nf:
+                    raise SystemExit(f"{name} {fam.label}={param}: {made:,} faces made, {nf:,} expected")
                 runs = {t: [] for t in TOOLS}
                 for rep in range(args.repeat):
                     for tool in TOOLS:
@@ -481,6 +530,8 @@ def main(argv=None):
     summary = [summarize(n, entries[n]) for n in entries if entries[n]]
     print(f"\n{'### ' if md else ''}Summary: exponent b of time ~ faces^b (sizes where both finished)\n")
     print(fmt_table(SUMMARY_HEADERS, [summary_row(s) for s in summary]) if summary else "(nothing ran)")
+    print(f"\n{'- ' if md else ''}peak of the benchmark process itself (the floor of every peak above): "
+          f"{parent_peak():.0f} MB")
     dump()
 
 
