@@ -261,7 +261,8 @@ def slim(V, F, iterations=30, tol=1e-5, init=None, info=None, solve="block", inn
     iterations : int
         Maximum iterations.
     tol : float
-        Stop when the energy drops by less than this fraction.
+        Stop when the energy drops by less than this fraction (at once when the start is
+        within it of an isometry's energy, 4: no step could do better).
     init : (n, 2) float64, optional
         A flip-free starting map (default: `start_map`).
     info : dict, optional
@@ -286,7 +287,11 @@ def slim(V, F, iterations=30, tol=1e-5, init=None, info=None, solve="block", inn
     if not np.isfinite(energy):
         raise ValueError("SLIM needs a flip-free starting map")
     energies = [energy]
-    proxy = _Proxy(G, A, F, n)
+    if energy - 4.0 <= tol * energy:
+        # the energy is at least 4 (an isometry): no step could lower it by the fraction `tol`
+        # that continues the iterations (a developable disk from its LSCM start)
+        iterations = 0
+    proxy = _Proxy(G, A, F, n) if iterations else None
     linear = _Exact() if solve == "exact" else _BlockPCG(n, inner)
     for _ in range(iterations):
         *blocks, b = proxy.assemble(U, s, Vt)
