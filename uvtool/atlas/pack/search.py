@@ -225,6 +225,48 @@ def placement_order(ch, name):
     return np.argsort(-key, kind="stable")
 
 
+class _Trials:
+    """The placements tried by a scale search: the largest scale that fits, the least that fails."""
+
+    def __init__(self, attempt, R):
+        self.attempt, self.R = attempt, R
+        self.best, self.best_s, self.best_h, self.fail_s, self.n = None, 0.0, None, math.inf, 0
+
+    def run(self, s, *cfg):
+        """Place at scale `s` (and configuration `cfg`); returns the height used or needed."""
+        h, res = self.attempt(s, *cfg)
+        self.n += 1
+        if h <= self.R:
+            if s > self.best_s:
+                self.best, self.best_s, self.best_h = res, s, h
+        else:
+            self.fail_s = min(self.fail_s, s)
+        return h
+
+    def result(self, ch, size, padding):
+        if self.best is None:
+            raise ProcessingError(
+                f"{ch.n} charts do not fit into a {size}x{size} atlas with padding {padding} at any scale: "
+                "raise the resolution or lower the padding"
+            )
+        return self.best, self.best_h, self.n
+
+
+def _scale_bound(attempt, ch, R, r, size, padding):
+    """The largest scale at which the longest chart side fits the square (a footprint is
+    ``floor(span * s + r + 0.5 + eps) + r + 1`` pixels wide, `Charts.dims`), after the checks
+    every search starts with; or, for charts that are only points (the scale does not
+    matter), their one placement ``(best, height, 1)``."""
+    span = ch.variants[0][2].max() if ch.n else 0.0
+    if span <= 0:
+        h, best = attempt(1.0)
+        if h > R:
+            raise ProcessingError(f"{ch.n} charts do not fit into a {size}x{size} atlas with padding {padding}")
+        return None, (best, h, 1)
+    _too_many(ch, R, r, size, padding)
+    return max(R - 2 * r - 0.5 - 1e-4, 1) / span, None
+
+
 def _search_scale(attempt, ch, R, r, fill, max_trials, tol, size=None, extra=0, padding=None):
     """Largest scale found whose packing fits: rescale by the height model, then bisect.
 
@@ -236,57 +278,34 @@ def _search_scale(attempt, ch, R, r, fill, max_trials, tol, size=None, extra=0, 
     the atlas side and the padding asked for, as the error messages report them (``2 r``
     is the padding rounded up to even).
     """
-    span = ch.variants[0][2].max() if ch.n else 0.0
-    if span <= 0:  # only points: the scale does not matter
-        h, best = attempt(1.0)
-        if h > R:
-            raise ProcessingError(f"{ch.n} charts do not fit into a {size}x{size} atlas with padding {padding}")
-        return best, h, 1
-    _too_many(ch, R, r, size, padding)
-    # the longest chart side must fit the square: a footprint is floor(span * s + r + 0.5 +
-    # eps) + r + 1 pixels wide (`Charts.dims`)
-    s_max = max(R - 2 * r - 0.5 - 1e-4, 1) / span
+    s_max, only_points = _scale_bound(attempt, ch, R, r, size, padding)
+    if only_points:
+        return only_points
     total = ch.area.sum()
     s = min(s_max, math.sqrt(fill * R * R / total)) if total > 0 else s_max
-    best, best_s, best_h, fail_s = None, 0.0, None, math.inf
-    trials = 0
-    while trials < max_trials or (best is None and trials < 60):
-        h, res = attempt(s)
-        trials += 1
-        if h <= R:
-            if s > best_s:
-                best, best_s, best_h = res, s, h
-        else:
-            fail_s = min(fail_s, s)
-        if best is not None and fail_s / best_s < tol:
+    t = _Trials(attempt, R)
+    while t.n < max_trials or (t.best is None and t.n < 60):
+        h = t.run(s)
+        if t.best is not None and t.fail_s / t.best_s < tol:
             break
-        if best is None:  # shrink
+        if t.best is None:  # shrink
             s *= 0.7 if h == math.inf else min(0.99, max(0.8, 0.995 * (R / h) ** _SHRINK))
             if s < 1e-9 * s_max:
                 break
-        elif fail_s == math.inf:  # grow up to the bound
-            if best_s >= s_max:
+        elif t.fail_s == math.inf:  # grow up to the bound
+            if t.best_s >= s_max:
                 break
-            s = min(s_max, best_s * min(1.1, max(1.01, math.sqrt(R / max(best_h, 1)))))
+            s = min(s_max, t.best_s * min(1.1, max(1.01, math.sqrt(R / max(t.best_h, 1)))))
         else:
-            s = math.sqrt(best_s * fail_s)
-    if best is None:
-        raise ProcessingError(
-            f"{ch.n} charts do not fit into a {size}x{size} atlas with padding {padding} at any scale: "
-            "raise the resolution or lower the padding"
-        )
+            s = math.sqrt(t.best_s * t.fail_s)
+    t.result(ch, size, padding)  # (raises when nothing fits)
     # polish: the other placement configurations, each at a scale POLISH_STEP above the
     # best fit (packing is not monotone in the scale: a slightly larger one may fit)
-    i = 0
-    while i < extra and best_s < s_max:
-        cfg = (1 + i) % len(CONFIGS)
-        s = min(s_max, best_s * POLISH_STEP)
-        h, res = attempt(s, cfg)
-        trials += 1
-        i += 1
-        if h <= R:
-            best, best_s, best_h = res, s, h
-    return best, best_h, trials
+    for i in range(extra):
+        if t.best_s >= s_max:
+            break
+        t.run(min(s_max, t.best_s * POLISH_STEP), (1 + i) % len(CONFIGS))
+    return t.result(ch, size, padding)
 
 
 def _too_many(ch, R, r, size, padding):
@@ -332,45 +351,28 @@ def _search_rows(attempt, ch, R, r, eff, max_trials, tol, size=None, padding=Non
     geometric mean), until they are within `tol`, a fit fills `_ROWS_FULL` of the height, or
     after `max_trials` trials (more, up to 30, while nothing fits).
     """
-    span = ch.variants[0][2].max() if ch.n else 0.0
-    if span <= 0:  # only points: the scale does not matter
-        h, best = attempt(1.0)
-        if h > R:
-            raise ProcessingError(f"{ch.n} charts do not fit into a {size}x{size} atlas with padding {padding}")
-        return best, h, 1
-    _too_many(ch, R, r, size, padding)
-    s_max = max(R - 2 * r - 0.5 - 1e-4, 1) / span  # (as `_search_scale`)
+    s_max, only_points = _scale_bound(attempt, ch, R, r, size, padding)
+    if only_points:
+        return only_points
     s = _scale_for_area(ch, r, eff * R * R, s_max)
-    best, best_s, best_h, fail_s = None, 0.0, None, math.inf
-    trials = 0
-    while trials < max_trials or (best is None and trials < 30):
-        h, res = attempt(s)
-        trials += 1
-        if h <= R:
-            if s > best_s:
-                best, best_s, best_h = res, s, h
-        else:
-            fail_s = min(fail_s, s)
-        if best is not None and (fail_s / best_s < tol or best_s >= s_max or best_h >= _ROWS_FULL * R):
+    t = _Trials(attempt, R)
+    while t.n < max_trials or (t.best is None and t.n < 30):
+        h = t.run(s)
+        if t.best is not None and (t.fail_s / t.best_s < tol or t.best_s >= s_max or t.best_h >= _ROWS_FULL * R):
             break
         if h == math.inf:
             nxt = 0.7 * s
         else:
             eff = _box_area(ch, s, r) / (R * max(h, 1))
             nxt = _scale_for_area(ch, r, 0.997 * eff * R * R, s_max)
-        if best is not None and fail_s < math.inf and not best_s < nxt < fail_s:
-            nxt = math.sqrt(best_s * fail_s)
-        elif best is not None and nxt <= best_s:
-            nxt = min(s_max, best_s * 1.003)
-        elif best is None and nxt >= fail_s:
-            nxt = 0.99 * fail_s
+        if t.best is not None and t.fail_s < math.inf and not t.best_s < nxt < t.fail_s:
+            nxt = math.sqrt(t.best_s * t.fail_s)
+        elif t.best is not None and nxt <= t.best_s:
+            nxt = min(s_max, t.best_s * 1.003)
+        elif t.best is None and nxt >= t.fail_s:
+            nxt = 0.99 * t.fail_s
         s = nxt
-    if best is None:
-        raise ProcessingError(
-            f"{ch.n} charts do not fit into a {size}x{size} atlas with padding {padding} at any scale: "
-            "raise the resolution or lower the padding"
-        )
-    return best, best_h, trials
+    return t.result(ch, size, padding)
 
 
 def _finish(ch, s, r, R, dims, place, height, trials, shift=0):
