@@ -129,7 +129,7 @@ def strip_range(S, lo, hi):
 
 
 def row_blocks(j0, j1, rows=ROWS):
-    """The rows of many triangles, in blocks of about `rows` rows.
+    """The rows of many triangles, in blocks of about `rows` rows (`runs` of rows).
 
     Parameters
     ----------
@@ -144,55 +144,43 @@ def row_blocks(j0, j1, rows=ROWS):
     j : (n,) int64
         The row.
     """
-    n = np.maximum(j1 - j0 + 1, 0)
-    live = np.flatnonzero(n)
-    if not len(live):
-        return
-    # pieces of at most `rows` rows, then blocks of consecutive pieces starting within
-    # one multiple of `rows`: a block has fewer than 2 * rows rows
-    npc = -(-n[live] // rows)
-    pt = np.repeat(live, npc)
-    k = np.arange(len(pt)) - np.repeat(np.cumsum(npc) - npc, npc)
-    ps = j0[pt] + k * rows
-    pn = np.minimum(j1[pt] - ps + 1, rows)
-    start = np.cumsum(pn) - pn
-    cuts = np.unique(np.searchsorted(start, np.arange(0, start[-1] + pn[-1], rows)))
-    for b0, b1 in zip(cuts, np.r_[cuts[1:], len(pt)]):
-        cnt = pn[b0:b1]
-        off = np.cumsum(cnt) - cnt
-        t = np.repeat(pt[b0:b1], cnt)
-        j = np.arange(len(t)) + np.repeat(ps[b0:b1] - off, cnt)
-        yield t, j
+    yield from runs(j0, j1, rows)
 
 
 def runs(lo, hi, chunk=CHUNK):
-    """The pixels of many runs ``[lo, hi]`` (one per row), at most about `chunk` at a time.
+    """The items of many runs ``[lo, hi]`` (one per owner), in blocks of fewer than ``2 chunk``.
 
     Parameters
     ----------
     lo, hi : (n,) int64
-        Inclusive column range of each row (empty when ``hi < lo``).
+        Inclusive range of each run (empty when ``hi < lo``).
 
     Yields
     ------
     r : (k,) int64
-        Row of each pixel (non-decreasing).
+        Owner of each item (non-decreasing; a run longer than `chunk` is split over blocks).
     i : (k,) int64
-        Its column.
+        The item (a column, or a row).
     """
     n = np.maximum(hi - lo + 1, 0)
     live = np.flatnonzero(n)
     if not len(live):
         return
-    n = n[live]
-    start = np.cumsum(n) - n
-    cuts = np.unique(np.searchsorted(start, np.arange(0, start[-1] + n[-1], chunk)))
-    cuts = cuts[cuts < len(live)]  # (a target past the last run's start lands after it)
-    for b0, b1 in zip(cuts, np.r_[cuts[1:], len(live)]):
-        cnt = n[b0:b1]
-        rr = live[b0:b1]
+    # pieces of at most `chunk` items, then blocks of consecutive pieces starting within
+    # one multiple of `chunk`: a block has fewer than 2 * chunk items
+    npc = -(-n[live] // chunk)
+    pr = np.repeat(live, npc)
+    k = np.arange(len(pr)) - np.repeat(np.cumsum(npc) - npc, npc)
+    ps = lo[pr] + k * chunk
+    pn = np.minimum(hi[pr] - ps + 1, chunk)
+    start = np.cumsum(pn) - pn
+    cuts = np.unique(np.searchsorted(start, np.arange(0, start[-1] + pn[-1], chunk)))
+    cuts = cuts[cuts < len(pr)]  # (a target past the last piece's start lands after it)
+    for b0, b1 in zip(cuts, np.r_[cuts[1:], len(pr)]):
+        cnt = pn[b0:b1]
         off = np.cumsum(cnt) - cnt
-        yield np.repeat(rr, cnt), np.arange(int(off[-1] + cnt[-1])) + np.repeat(lo[rr] - off, cnt)
+        r = np.repeat(pr[b0:b1], cnt)
+        yield r, np.arange(len(r)) + np.repeat(ps[b0:b1] - off, cnt)
 
 
 def span_pixels(X, i0, i1, j0, j1, section, shift, test, chunk=CHUNK, rows=ROWS):
