@@ -283,6 +283,8 @@ def _search_scale(attempt, ch, R, r, fill, max_trials, tol, size=None, extra=0, 
         return only_points
     total = ch.area.sum()
     s = min(s_max, math.sqrt(fill * R * R / total)) if total > 0 else s_max
+    if ch.n == 1:
+        s = s_max  # one chart fits at the largest scale its longest side allows: one trial
     t = _Trials(attempt, R)
     while t.n < max_trials or (t.best is None and t.n < 60):
         h = t.run(s)
