@@ -5,8 +5,9 @@ proportion to the work (a soup of 200k triangles cannot fit a 2048 atlas with pa
 at all, and is refused at once with the resolution it needs); small files that used to expand (an alias bomb, deep nesting, a
 face index of 10**30, NaN texture coordinates) must be refused with exit 2 and one line.
 Each case runs `python -m uvtool` in a child process with one thread and one worker, and the
-bounds are on the child's CPU time and peak resident memory (``os.wait4``), which a shared CI
-machine does not inflate the way it does wall time; a wall-clock guard stops a hang.
+bounds are on the child's CPU time and peak resident memory (``os.wait4`` in a small launcher
+process), which a shared CI machine does not inflate the way it does wall time; a wall-clock
+guard stops a hang.
 """
 
 import os
@@ -62,26 +63,37 @@ def soup(m, seed=0):
     return V, np.arange(3 * m).reshape(-1, 3)
 
 
+#: runs the command and reports its exit code, CPU seconds and peak RSS: a fresh small process,
+#: because a child's ru_maxrss starts at its parent's resident size at the fork (Linux), and a
+#: test worker may hold hundreds of MB
+_LAUNCH = r"""
+import json, os, subprocess, sys
+with open(sys.argv[1], "w") as err:
+    p = subprocess.Popen(sys.argv[2:], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err)
+    _, status, ru = os.wait4(p.pid, 0)
+print(json.dumps([os.waitstatus_to_exitcode(status), ru.ru_utime + ru.ru_stime, ru.ru_maxrss / 1024.0]))
+"""
+
+
 def run_bounded(args, cwd):
     """Run the CLI in a child; returns (exit code, stderr, CPU seconds, peak MB)."""
+    import json
+    import signal
+
     env = dict(os.environ, UVTOOL_WORKERS="1", OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1",
                MKL_NUM_THREADS="1", PYTHONDONTWRITEBYTECODE="1")
     err_path = cwd / "stderr.txt"
-    with open(err_path, "w") as err:
-        proc = subprocess.Popen([sys.executable, "-m", "uvtool"] + [str(a) for a in args], cwd=cwd, env=env,
-                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err)
-        t0 = time.monotonic()
-        while True:
-            pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
-            if pid:
-                break
-            if time.monotonic() - t0 > WALL_GUARD:
-                proc.kill()
-                proc.wait()
-                pytest.fail(f"{' '.join(map(str, args))}: still running after {WALL_GUARD:g} s")
-            time.sleep(0.02)
-    proc.returncode = os.waitstatus_to_exitcode(status)
-    return proc.returncode, err_path.read_text(), usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024.0
+    cmd = [sys.executable, "-c", _LAUNCH, str(err_path), sys.executable, "-m", "uvtool"] + [str(a) for a in args]
+    proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                            start_new_session=True, text=True)
+    try:
+        out, _ = proc.communicate(timeout=WALL_GUARD)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+        pytest.fail(f"{' '.join(map(str, args))}: still running after {WALL_GUARD:g} s")
+    code, cpu, peak = json.loads(out)
+    return code, err_path.read_text(), cpu, peak
 
 
 def _case_files(name, d):
