@@ -40,6 +40,14 @@ class Terminated(BaseException):
         return 128 + self.signum
 
 
+def signal_name(returncode):
+    """The name of the signal that ended a child (its negative return code): ``"SIGSEGV"``."""
+    try:
+        return signal.Signals(-returncode).name
+    except ValueError:
+        return f"signal {-returncode}"
+
+
 def _set_pdeathsig(sig):
     """Ask Linux to send `sig` to this process when its parent thread exits; False where impossible."""
     if not sys.platform.startswith("linux"):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import uvtool.raster.crossings as crossings
-from uvtool.geometry.segments import segments_intersect
+from uvtool.raster.crossings import segments_intersect
 
 
 @pytest.mark.parametrize("chunk", [crossings.PAIR_CHUNK, 3])

@@ -205,7 +205,7 @@ def unfolded_tree_charts(Vp, Fp, glued, labels, faces):
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import breadth_first_order
 
-    from ..metrics.distortion import segments_intersect
+    from ..raster.crossings import segments_intersect
 
     faces = faces[np.argsort(labels[faces], kind="stable")]  # grouped by piece, sorted in each
     t = len(faces)

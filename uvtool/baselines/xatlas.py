@@ -15,7 +15,6 @@ xatlas's texel coordinates divided by the atlas width and height.
 
 import io
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -23,6 +22,7 @@ import time
 import numpy as np
 
 from ..errors import InputError, ProcessingError
+from ..processes import signal_name
 from .xatlas_worker import EXIT_REJECTED, PARENT_ENV
 
 _PKG_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -70,10 +70,7 @@ def _run_worker(V, F, resolution, padding, timeout, path):
     except subprocess.TimeoutExpired:  # run() has killed and reaped the child
         raise ProcessingError(f"xatlas timed out after {timeout:g} s", path) from None
     if proc.returncode < 0:
-        try:
-            name = signal.Signals(-proc.returncode).name
-        except ValueError:
-            name = str(-proc.returncode)
+        name = signal_name(proc.returncode).removeprefix("signal ")  # (a number when it has no name)
         raise ProcessingError(f"xatlas crashed (signal {name})", path)
     lines = proc.stderr.decode("utf-8", "replace").strip().splitlines()
     why = lines[-1][:300] if lines else f"exit status {proc.returncode}"

@@ -12,6 +12,7 @@ array is built.
 import numpy as np
 
 from ..errors import InputError
+from .obj import _short
 
 
 def _lines(text):
@@ -30,6 +31,15 @@ def _count(tok, what, path):
     if c < 0:
         raise InputError(f"OFF header: negative {what} count {c}", path)
     return c
+
+
+def _body(lines, count, what, path):
+    """The next `count` lines ``(lineno, line)``, refused when the file ends before them."""
+    for k in range(count):
+        item = next(lines, None)
+        if item is None:
+            raise InputError(f"file ends after {k} of {count} {what}", path)
+        yield item
 
 
 def read_off(path):
@@ -70,23 +80,13 @@ def read_off(path):
         raise InputError(f"OFF header on line {lineno} needs vertex and face counts", path)
     nv, nf = _count(counts[0], "vertex", path), _count(counts[1], "face", path)
 
-    rows = []
-    for _ in range(nv):
-        item = next(lines, None)
-        if item is None:
-            raise InputError(f"file ends after {len(rows)} of {nv} vertices", path)
-        lineno, line = item
-        rows.append(line.split()[:3])
+    rows = [line.split()[:3] for _, line in _body(lines, nv, "vertices", path)]
     try:
         V = np.array(rows, dtype=np.float64).reshape(-1, 3)
     except ValueError:
         raise InputError("malformed vertex line (expected 3 numbers)", path) from None
     tris = []
-    for f in range(nf):
-        item = next(lines, None)
-        if item is None:
-            raise InputError(f"file ends after {f} of {nf} faces", path)
-        lineno, line = item
+    for lineno, line in _body(lines, nf, "faces", path):
         parts = line.split()
         try:
             k = int(parts[0])
@@ -97,8 +97,7 @@ def read_off(path):
             raise InputError(f"face on line {lineno} has {len(idx)} of {k} corners (at least 3 needed)", path)
         if min(idx) < 0 or max(idx) >= nv:
             bad = next(i for i in idx if not 0 <= i < nv)
-            text_i = str(bad) if len(str(bad)) <= 24 else f"{str(bad)[:10]}... ({len(str(bad))} digits)"
-            raise InputError(f"face index {text_i} out of range on line {lineno} (vertices: {nv})", path)
+            raise InputError(f"face index {_short(bad)} out of range on line {lineno} (vertices: {nv})", path)
         tris.extend((idx[0], idx[j], idx[j + 1]) for j in range(1, k - 1))
     extra = next(lines, None)
     if extra is not None:

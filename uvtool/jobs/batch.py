@@ -23,6 +23,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 from ..errors import InputError
+from ..processes import signal_name
 
 @dataclass
 class Job:
@@ -170,13 +171,6 @@ def _kill_group(pgid, sig):
         os.killpg(pgid, sig)
 
 
-def _signal_name(code):
-    try:
-        return signal.Signals(-code).name
-    except ValueError:
-        return f"signal {-code}"
-
-
 def job_command(job):
     """The job's command line: options first, then ``--`` and the inputs (a file named
     ``-v.obj`` is an input, not an option)."""
@@ -232,7 +226,7 @@ def run_job(job, timeout=None, env=None, running=None):
         except json.JSONDecodeError:
             rec["report"] = None
     elif code < 0:  # died by a signal (a crash, the OOM killer): nothing of it can be trusted
-        rec.update(status="failed", signal=_signal_name(code), error=f"killed by {_signal_name(code)}")
+        rec.update(status="failed", signal=signal_name(code), error=f"killed by {signal_name(code)}")
         _remove_partial(job)
     else:
         rec["status"] = "failed"

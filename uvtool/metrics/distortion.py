@@ -8,7 +8,6 @@ map, which Sander et al. 2001 measure, has singular values ``1/s2 >= 1/s1``.
 import numpy as np
 from ..geometry import local_gradients, singular_values_2x2
 from ..geometry.measures import doublearea, signed_doublearea_2d, unit_box
-from ..geometry.segments import segments_intersect  # noqa: F401 (re-exported)
 from ..raster.crossings import edge_crossings
 from ..topology import boundary_edges
 

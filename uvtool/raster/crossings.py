@@ -13,6 +13,41 @@ import numpy as np
 
 from .coverage import sat_pixels
 
+
+def segments_intersect_xy(px1, py1, px2, py2, qx1, qy1, qx2, qy2):
+    """`segments_intersect` on coordinate arrays (each (n,) float64): no column slicing, so
+    callers that gather per pair (`crossing_pairs`) pass contiguous 1-d arrays."""
+    ux, uy, vx, vy = qx2 - qx1, qy2 - qy1, px2 - px1, py2 - py1
+    d1 = ux * (py1 - qy1) - uy * (px1 - qx1)  # orientation of p1 against q1 -> q2
+    d2 = ux * (py2 - qy1) - uy * (px2 - qx1)
+    d3 = vx * (qy1 - py1) - vy * (qx1 - px1)  # of q1 against p1 -> p2
+    d4 = vx * (qy2 - py1) - vy * (qx2 - px1)
+    hit = (((d1 < 0) & (d2 > 0)) | ((d1 > 0) & (d2 < 0))) & (((d3 < 0) & (d4 > 0)) | ((d3 > 0) & (d4 < 0)))
+    colinear = (d1 == 0) & (d2 == 0) & (d3 == 0) & (d4 == 0)
+    if colinear.any():  # collinear: they meet where their boxes overlap
+        overlap = ((np.minimum(px1, px2) <= np.maximum(qx1, qx2)) & (np.minimum(qx1, qx2) <= np.maximum(px1, px2))
+                   & (np.minimum(py1, py2) <= np.maximum(qy1, qy2)) & (np.minimum(qy1, qy2) <= np.maximum(py1, py2)))
+        hit |= colinear & overlap
+    return hit
+
+
+def segments_intersect(p1, p2, q1, q2):
+    """Proper or touching intersection test of segment pairs, vectorized.
+
+    Parameters
+    ----------
+    p1, p2, q1, q2 : (n, 2) float64
+        Ends of the segments ``p1 p2`` and ``q1 q2`` of each pair.
+
+    Returns
+    -------
+    (n,) bool
+        Whether the two cross at an interior point of both, or are collinear and overlap.
+    """
+    p1, p2, q1, q2 = (np.asarray(x, dtype=np.float64) for x in (p1, p2, q1, q2))
+    return segments_intersect_xy(p1[:, 0], p1[:, 1], p2[:, 0], p2[:, 1], q1[:, 0], q1[:, 1], q2[:, 0], q2[:, 1])
+
+
 #: candidate pairs tested at once: small enough that the per-pair arrays stay in the cache
 PAIR_CHUNK = 1 << 13
 #: the grid's cells are grown by this many cells on each side: candidates stay conservative
@@ -56,22 +91,14 @@ class _Ends:
         self.y0, self.y1 = np.minimum(self.ay, self.by), np.maximum(self.ay, self.by)
 
     def meet(self, i, j):
-        """The pairs among (i, j) whose segments cross or touch (`segments_intersect`)."""
+        """The pairs among (i, j) whose segments cross or touch (`segments_intersect_xy`)."""
         # boxes first: cheap, and most crowded pairs are apart
         keep = (self.x0[i] <= self.x1[j]) & (self.x0[j] <= self.x1[i])
         i, j = i[keep], j[keep]
         keep = (self.y0[i] <= self.y1[j]) & (self.y0[j] <= self.y1[i])
         i, j = i[keep], j[keep]
-        # `segments_intersect`'s orientations, term by term (the same floats), on 1-d gathers
-        px1, py1, px2, py2 = self.ax[i], self.ay[i], self.bx[i], self.by[i]
-        qx1, qy1, qx2, qy2 = self.ax[j], self.ay[j], self.bx[j], self.by[j]
-        ux, uy, vx, vy = qx2 - qx1, qy2 - qy1, px2 - px1, py2 - py1
-        d1 = ux * (py1 - qy1) - uy * (px1 - qx1)
-        d2 = ux * (py2 - qy1) - uy * (px2 - qx1)
-        d3 = vx * (qy1 - py1) - vy * (qx1 - px1)
-        d4 = vx * (qy2 - py1) - vy * (qx2 - px1)
-        hit = (((d1 < 0) & (d2 > 0)) | ((d1 > 0) & (d2 < 0))) & (((d3 < 0) & (d4 > 0)) | ((d3 > 0) & (d4 < 0)))
-        hit |= (d1 == 0) & (d2 == 0) & (d3 == 0) & (d4 == 0)  # collinear, boxes overlap (checked above)
+        hit = segments_intersect_xy(self.ax[i], self.ay[i], self.bx[i], self.by[i],
+                                    self.ax[j], self.ay[j], self.bx[j], self.by[j])
         return i[hit], j[hit]
 
 
