@@ -25,8 +25,8 @@ def test_slim_exact_and_block_solves_reach_the_same_energy():
     assert abs(ia["energy"][-1] - ib["energy"][-1]) < 1e-4 * ia["energy"][-1]
 
 
-def test_start_map_is_lscm_on_developable_disks_and_tutte_elsewhere():
-    """A cylinder patch unrolls isometrically (LSCM: edge lengths kept); a bumpy disk is far from
+def test_start_map_is_conformal_on_developable_disks_and_tutte_elsewhere():
+    """A cylinder patch unrolls isometrically (BFF: edge lengths kept); a bumpy disk is far from
     developable, so the start is Tutte's (boundary on a circle)."""
     import numpy as np
 
@@ -44,3 +44,34 @@ def test_start_map_is_lscm_on_developable_disks_and_tutte_elsewhere():
     b = boundary_loops(F)[0]
     r = np.linalg.norm(UV[b], axis=1)  # the circle is centred at the origin
     assert np.ptp(r) < 1e-6 * r.mean()
+
+
+def test_slim_starts_from_the_projection_only_where_it_would_stop_at_once():
+    """A gentle height field: the orthogonal projection is within SLIM's tolerance of an
+    isometry (no iteration, no solve); a tilted bump is not, and starts from a conformal map
+    whose energy is lower than the projection's (computed independently here)."""
+    import numpy as np
+
+    from uvtool.geometry import jacobians, local_gradients, svd_2x2
+    from uvtool.param.projection import projection
+    from uvtool.param.slim import slim, symmetric_dirichlet
+
+    F = synthetic.grid(40, 40)
+    i, j = np.divmod(np.arange(40 * 40), 40)
+    V = np.c_[i / 39.0, j / 39.0, np.zeros(40 * 40)]
+    V[:, 2] = 0.002 * np.sin(3 * V[:, 0]) * np.cos(2 * V[:, 1])
+    info = {}
+    slim(V, F, info=info)
+    assert info["start"] == "projection" and info["iterations"] == 0
+    assert info["energy"][0] - 4 <= 1e-5 * info["energy"][0]
+
+    V[:, 2] = 0.08 * np.sin(3 * V[:, 0]) * np.cos(2 * V[:, 1])
+    info = {}
+    slim(V, F, info=info)
+    assert info["start"] in ("bff", "lscm")
+    G, A = local_gradients(V, F)
+    P = projection(V, F)
+    d1, d2 = P[F[:, 1]] - P[F[:, 0]], P[F[:, 2]] - P[F[:, 0]]
+    area_uv = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]).sum()
+    _, s, _ = svd_2x2(jacobians(G, P * np.sqrt(A.sum() / area_uv), F))
+    assert symmetric_dirichlet(s[:, 0], s[:, 1], A) > info["energy"][0]

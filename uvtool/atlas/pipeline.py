@@ -669,7 +669,7 @@ def single_chart_problem(UV, F):
     bad = int(bad_faces(UV, F).sum())
     if bad:
         return f"{bad} flipped or degenerate triangles"
-    crossings = boundary_self_intersections(UV, F)
+    crossings = boundary_self_intersections(UV, F, weld=False)  # one UV per vertex: no copies
     if crossings:
         return f"the boundary crosses itself {crossings} times"
     return None

@@ -18,6 +18,11 @@ METHODS = Registry("parameterization", [
           ("boundary",), kind="fixed-boundary"),
     Entry("lscm", _P + "lscm:lscm", "least squares conformal map, two pinned vertices (Levy et al. 2002)",
           kind="free-boundary"),
+    Entry("bff", _P + "bff:bff",
+          "boundary first flattening, boundary lengths kept: least area distortion (Sawhney and Crane 2017)",
+          ("info",), kind="free-boundary"),
+    Entry("projection", _P + "projection:projection",
+          "orthogonal projection onto the best-fit plane: exact on planar disks", kind="free-boundary"),
     Entry("dcp", _P + "dcp:dcp", "discrete conformal parameterization, natural boundary (Desbrun et al. 2002)",
           kind="free-boundary"),
     Entry("scp", _P + "scp:scp", "spectral conformal map, no pins (Mullen et al. 2008)", ("iterations",),
@@ -25,7 +30,7 @@ METHODS = Registry("parameterization", [
     Entry("arap", _P + "arap:arap", "as-rigid-as-possible, local/global, one factorization (Liu et al. 2008)",
           ("iterations", "info", "init", "tol"), kind="nonlinear"),
     Entry("slim", _P + "slim:slim",
-          "symmetric Dirichlet by SLIM from a Tutte map, never flips (Rabinovich et al. 2017)",
+          "symmetric Dirichlet by SLIM from a conformal or Tutte map, never flips (Rabinovich et al. 2017)",
           ("iterations", "info", "init"), kind="nonlinear"),
 ], default="slim")
 

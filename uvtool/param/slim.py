@@ -199,16 +199,24 @@ class _Exact:
         return self.f.solve(r)
 
 
-#: the LSCM start is taken when flip-free, with a simple boundary, and with a symmetric
-#: Dirichlet energy at most this factor above an isometry's (4): there SLIM has (almost)
-#: nothing left to do, while from Tutte's circle it needs several iterations (a 200k-face
-#: grid: 7 iterations from Tutte, 1 from LSCM, the same final energy)
+#: a conformal start (BFF, else LSCM) is taken when flip-free, with a simple boundary, and
+#: with a symmetric Dirichlet energy at most this factor above an isometry's (4): there SLIM
+#: has (almost) nothing left to do, while from Tutte's circle it needs several iterations (a
+#: 200k-face grid: 7 iterations from Tutte, 1 from LSCM, the same final energy)
 LSCM_START = 1.01
 
 
-def start_map(V, F, G=None, A=None):
-    """SLIM's starting map: the least squares conformal map if it is nearly isometric and
-    bijective, else the Tutte embedding on a circle; scaled to the surface area.
+def start_map(V, F, G=None, A=None, tol=None):
+    """SLIM's starting map: a conformal map if it is nearly isometric and bijective, else the
+    Tutte embedding on a circle; scaled to the surface area.
+
+    With `tol`, a nearly planar disk (`uvtool.param.projection.nearly_planar`) first tries
+    its orthogonal projection, kept only when flip-free, with a simple boundary and with an
+    energy E within ``tol * E`` of an isometry's (where SLIM stops at once): no linear solve.
+    The conformal candidates, in order: boundary first flattening with the boundary lengths
+    kept (`uvtool.param.bff`: one real factorization, the cheaper one), then the least squares
+    conformal map (a complex factorization about 1.5 times its cost, tried only when BFF's map
+    flips or its boundary crosses itself).
 
     Parameters
     ----------
@@ -217,40 +225,65 @@ def start_map(V, F, G=None, A=None):
         A disk.
     G, A : optional
         `uvtool.geometry.local_gradients` of the mesh, if already computed.
+    tol : float, optional
+        SLIM's tolerance (enables the projection).
 
     Returns
     -------
     UV : (n, 2) float64
         Flip-free.
     """
+    return _start(V, F, G, A, tol)[0]
+
+
+def _start(V, F, G=None, A=None, tol=None):
+    """`start_map`, with the name of the start taken and the SVD of its Jacobians (or None)."""
+    from .bff import bff
+    from .projection import nearly_planar
+
     if G is None or A is None:
         G, A = local_gradients(V, F)
-    try:
-        L = lscm(V, F)
-    except (ValueError, np.linalg.LinAlgError, UvtoolError):
-        L = None
-    if L is not None and np.isfinite(L).all():
+    boundary = None
+    candidates = [bff, lscm]
+    if tol is not None:
+        candidates.insert(0, nearly_planar)
+    for method in candidates:
+        try:
+            L = method(V, F)
+        except (ValueError, np.linalg.LinAlgError, UvtoolError):
+            continue
+        if L is None or not np.isfinite(L).all():
+            continue
         a = signed_doublearea_2d(L, F)
         if a.sum() < 0:  # LSCM's orientation is arbitrary
             L[:, 0] = -L[:, 0]
             a = -a
-        if (a > 0).all():
-            L *= np.sqrt(A.sum() / (0.5 * a.sum()))
-            _, s, _ = svd_2x2(jacobians(G, L, F))
-            if symmetric_dirichlet(s[:, 0], s[:, 1], A) <= 4 * LSCM_START and \
-                    edge_crossings(L, boundary_edges(F)) == 0:
-                return L
+        if not (a > 0).all():
+            continue
+        L *= np.sqrt(A.sum() / (0.5 * a.sum()))
+        svd = svd_2x2(jacobians(G, L, F))
+        energy = symmetric_dirichlet(svd[1][:, 0], svd[1][:, 1], A)
+        if method is nearly_planar:
+            if energy - 4.0 > tol * energy:
+                continue  # tilted enough that SLIM would iterate: a conformal start is closer
+        elif energy > 4 * LSCM_START:
+            # LSCM's map is as conformal and not less area distorting than BFF's (whose
+            # boundary scale factors 0 give the least area distortion): no better start
+            break
+        boundary = boundary_edges(F) if boundary is None else boundary
+        if edge_crossings(L, boundary) == 0:
+            return L, {nearly_planar: "projection", bff: "bff", lscm: "lscm"}[method], svd
     UV = tutte(V, F)
-    return UV * np.sqrt(A.sum() / (0.5 * signed_doublearea_2d(UV, F).sum()))
+    return UV * np.sqrt(A.sum() / (0.5 * signed_doublearea_2d(UV, F).sum())), "tutte", None
 
 
 def slim(V, F, iterations=30, tol=1e-5, init=None, info=None, solve="block", inner=3):
     """Minimize the symmetric Dirichlet energy without ever flipping a triangle.
 
-    Starts from the least squares conformal map when it is already close to an
-    isometry and bijective (developable and nearly developable disks: a grid, a
-    cylinder patch, a CAD face; `LSCM_START`), else from the Tutte embedding on a
-    circle (always bijective); either scaled to the surface area. Each iteration builds SLIM's reweighted least-squares proxy, whose
+    Starts from a conformal map (boundary first flattening, else LSCM: `start_map`) when it
+    is already close to an isometry and bijective (developable and nearly developable
+    disks: a grid, a cylinder patch, a CAD face; `LSCM_START`), else from the Tutte
+    embedding on a circle (always bijective); either scaled to the surface area. Each iteration builds SLIM's reweighted least-squares proxy, whose
     gradient at the current map is the energy's, and steps towards its
     minimizer: the step never exceeds 0.8 of the first flip (Smith and
     Schaefer's bound) and halves until the energy decreases. So every iterate is
@@ -266,7 +299,8 @@ def slim(V, F, iterations=30, tol=1e-5, init=None, info=None, solve="block", inn
     init : (n, 2) float64, optional
         A flip-free starting map (default: `start_map`).
     info : dict, optional
-        Filled with ``energy`` per iteration (the first is the start) and ``iterations``.
+        Filled with ``energy`` per iteration (the first is the start), ``iterations`` and
+        ``start`` (``projection``, ``bff``, ``lscm``, ``tutte`` or ``init``: `start_map`).
     solve : {"block", "exact"}
         ``exact`` factors the coupled 2n x 2n proxy (plain SLIM). ``block`` (default)
         runs `inner` conjugate-gradient steps preconditioned by the exactly
@@ -281,8 +315,11 @@ def slim(V, F, iterations=30, tol=1e-5, init=None, info=None, solve="block", inn
     """
     n = len(V)
     G, A = local_gradients(V, F)
-    UV = start_map(V, F, G, A) if init is None else np.array(init, dtype=np.float64)
-    U, s, Vt = svd_2x2(jacobians(G, UV, F))
+    if init is None:
+        UV, start, svd = _start(V, F, G, A, tol)
+    else:
+        UV, start, svd = np.array(init, dtype=np.float64), "init", None
+    U, s, Vt = svd_2x2(jacobians(G, UV, F)) if svd is None else svd
     energy = symmetric_dirichlet(s[:, 0], s[:, 1], A)
     if not np.isfinite(energy):
         raise ValueError("SLIM needs a flip-free starting map")
@@ -320,4 +357,5 @@ def slim(V, F, iterations=30, tol=1e-5, init=None, info=None, solve="block", inn
     if info is not None:
         info["energy"] = energies
         info["iterations"] = len(energies) - 1
+        info["start"] = start
     return UV

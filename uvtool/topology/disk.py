@@ -4,8 +4,7 @@ import numpy as np
 
 from ..errors import TopologyError
 from .boundary import boundary_loops
-from .components import connected_components, euler_characteristic
-from .edges import edge_face_counts
+from .edges import directed_edges
 from .orientation import orient_faces
 
 _ATLAS = "not a single disk (uvtool unwrap makes an atlas of it)"
@@ -31,18 +30,22 @@ def check_disk(F, path=None):
     TopologyError
         With a message saying what the mesh is instead.
     """
-    counts, E = edge_face_counts(F)
+    F = np.asarray(F, dtype=np.int64)
+    counts, fa, fb, consistent = _edge_pairs(F)
     nm = int(np.sum(counts > 2))
     if nm:
         raise TopologyError(f"not edge-manifold: {nm} edges are shared by more than two faces; {_ATLAS}", path)
-    ncomp, _ = connected_components(F)
+    ncomp = _components(len(F), fa, fb)
     if ncomp != 1:
         raise TopologyError(f"{ncomp} connected components; {_ATLAS}", path)
     # cheap counts first (closed meshes and holes are common atlas inputs); orientation last
-    chi = euler_characteristic(F)
+    chi = int(np.count_nonzero(np.bincount(F.ravel()))) - len(counts) + len(F)
     if not np.any(counts == 1):
         raise TopologyError(f"closed surface (genus {(2 - chi) / 2:g}) with no boundary to flatten; {_ATLAS}", path)
-    F2, flipped, orientable = orient_faces(F)
+    if consistent.all():  # (nearly every file): no search, nothing to flip
+        F2, flipped, orientable = F, np.zeros(len(F), dtype=bool), True
+    else:
+        F2, flipped, orientable = orient_faces(F)
     if not orientable:
         raise TopologyError(f"not orientable (like a Moebius strip); {_ATLAS}", path)
     try:
@@ -63,3 +66,43 @@ def check_disk(F, path=None):
         "genus": 0,
         "reoriented_faces": np.flatnonzero(flipped),
     }
+
+
+def _edge_pairs(F):
+    """Faces per undirected edge, and the face pairs of the two-face edges, from one sort.
+
+    Returns
+    -------
+    counts : (e,) int64
+        Faces of each edge (repeated corners of a degenerate face count as no edge).
+    fa, fb : (p,) int64
+        The two faces of each edge used twice (different faces).
+    consistent : (p,) bool
+        Whether the two run the edge in opposite directions (their windings agree).
+    """
+    m = len(F)
+    H = directed_edges(F)
+    keep = H[:, 0] != H[:, 1]
+    he = np.flatnonzero(keep)
+    H = H[keep]
+    n = int(F.max()) + 1 if m else 1
+    key = np.minimum(H[:, 0], H[:, 1]) * n + np.maximum(H[:, 0], H[:, 1])
+    order = np.argsort(key, kind="stable")  # face lists come in runs: timsort (uvtool.sorting)
+    sk = key[order]
+    first = np.flatnonzero(np.r_[True, sk[1:] != sk[:-1]])
+    counts = np.diff(np.r_[first, len(sk)])
+    two = first[counts == 2]
+    a, b = order[two], order[two + 1]
+    fa, fb = he[a] % m, he[b] % m  # half-edge k * m + f belongs to face f
+    consistent = H[a, 0] == H[b, 1]
+    other = fa != fb
+    return counts, fa[other], fb[other], consistent[other]
+
+
+def _components(m, fa, fb):
+    """Number of edge-connected components of m faces with adjacent pairs (fa, fb)."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
+    A = sp.coo_matrix((np.ones(len(fa), dtype=np.int8), (fa, fb)), shape=(m, m))
+    return int(connected_components(A, directed=False)[0])
