@@ -36,3 +36,33 @@ def unique_inverse(key):
     inverse = np.empty(len(key), dtype=np.int64)
     inverse[order] = np.cumsum(first) - 1
     return sk[first], inverse
+
+
+def unique_rows_inverse(X):
+    """Sorted unique rows of a 2D array and the index of each row among them.
+
+    The result of ``np.unique(X, axis=0, return_inverse=True)`` (inverse flattened), by one
+    `np.lexsort` over the columns instead of a sort of the rows as structured values (several
+    times faster on float coordinates). Rows equal under ``==`` (so ``-0.0`` and ``0.0``) merge.
+
+    Parameters
+    ----------
+    X : (k, d) array
+
+    Returns
+    -------
+    uniq : (u, d)
+    inverse : (k,) int64
+        ``uniq[inverse] == X``.
+    """
+    X = np.asarray(X)
+    if len(X) == 0:
+        return X.copy(), np.zeros(0, dtype=np.int64)
+    order = np.lexsort(X.T[::-1])
+    sk = X[order]
+    first = np.empty(len(sk), dtype=bool)
+    first[0] = True
+    np.any(sk[1:] != sk[:-1], axis=1, out=first[1:])
+    inverse = np.empty(len(X), dtype=np.int64)
+    inverse[order] = np.cumsum(first) - 1
+    return sk[first], inverse

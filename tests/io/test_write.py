@@ -47,3 +47,25 @@ def test_atomic_write_leaves_nothing_on_failure(tmp_path):
     with pytest.raises(ValueError):
         write_json(p, {"x": float("nan")})
     assert os.listdir(tmp_path) == []
+
+
+def test_obj_text_equals_a_line_by_line_reference(tmp_path):
+    """The block writer gives the text of a plain per-line loop (Python's shortest repr of each
+    float, 1-based indices), across block boundaries and a partial last block."""
+    from uvtool.io.write import _BLOCK
+
+    rng = np.random.default_rng(5)
+    n = 2 * _BLOCK + 17
+    V = rng.normal(size=(n, 3)) * 10.0 ** rng.integers(-8, 8, size=(n, 3))
+    V[:3] = [[0.0, -0.0, 1e16], [1e-5, 0.1, 1 / 3], [-2.5, 123456789.0, 5e-324]]
+    UV = rng.random((n, 2))
+    F = rng.integers(0, n, size=(3 * _BLOCK + 1, 3))
+    FUV = rng.integers(0, n, size=F.shape)
+    write_obj(tmp_path / "a.obj", V, F, UV, FUV)
+    ref = [f"v {' '.join(map(repr, r))}\n" for r in V.tolist()]
+    ref += [f"vt {' '.join(map(repr, r))}\n" for r in UV.tolist()]
+    ref += ["f " + " ".join(f"{a + 1}/{b + 1}" for a, b in zip(f, t)) + "\n" for f, t in zip(F.tolist(), FUV.tolist())]
+    assert (tmp_path / "a.obj").read_text() == "".join(ref)
+    write_obj(tmp_path / "b.obj", V, F)
+    tail = ["f " + " ".join(str(a + 1) for a in f) + "\n" for f in F.tolist()]
+    assert (tmp_path / "b.obj").read_text() == "".join(ref[:n] + tail)

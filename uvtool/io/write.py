@@ -8,9 +8,39 @@ from ..errors import InputError
 from .atomic import atomic_write
 
 
-def _rows(A):
-    """Text rows of a float array, shortest round-trip representation of each value."""
-    return map(" ".join, np.asarray(A, dtype=np.float64).astype(str).tolist())
+#: lines formatted per `%` operation: one format string over a block of rows is about twice as
+#: fast as one per row (docs/benchmarks.md, "Writing")
+_BLOCK = 1000
+
+
+def _lines(line, values, per_line):
+    """Text of `line` (a `%` format of `per_line` fields, ending in a newline) over each row.
+
+    Parameters
+    ----------
+    line : str
+        ``%r`` fields give the shortest round-trip representation of a float (the same text
+        as numpy's ``astype(str)``); ``%d`` integers.
+    values : list
+        The rows' fields, flattened (a plain list: ``ndarray.ravel().tolist()``).
+    per_line : int
+
+    Yields
+    ------
+    str
+        Blocks of up to `_BLOCK` lines.
+    """
+    step = _BLOCK * per_line
+    block = line * _BLOCK
+    for i in range(0, len(values), step):
+        chunk = values[i:i + step]
+        yield (block if len(chunk) == step else line * (len(chunk) // per_line)) % tuple(chunk)
+
+
+def _float_lines(prefix, A):
+    A = np.asarray(A, dtype=np.float64)
+    k = A.shape[1]
+    return _lines(prefix + " %r" * k + "\n", A.ravel().tolist(), k)
 
 
 def write_obj(path, V, F, UV=None, FUV=None, header=None):
@@ -30,14 +60,13 @@ def write_obj(path, V, F, UV=None, FUV=None, header=None):
     with atomic_write(path) as fh:
         if header:
             fh.write("".join(f"# {line}\n" for line in header.splitlines()))
-        fh.writelines(f"v {r}\n" for r in _rows(V))
+        fh.writelines(_float_lines("v", V))
         if UV is not None:
-            fh.writelines(f"vt {r}\n" for r in _rows(UV))
+            fh.writelines(_float_lines("vt", UV))
             T = F if FUV is None else np.asarray(FUV, dtype=np.int64)
-            C = np.stack([F + 1, T + 1], axis=2).reshape(len(F), 6).tolist()
-            fh.writelines("f %d/%d %d/%d %d/%d\n" % tuple(c) for c in C)
+            fh.writelines(_lines("f %d/%d %d/%d %d/%d\n", np.stack([F + 1, T + 1], axis=2).ravel().tolist(), 6))
         else:
-            fh.writelines("f %d %d %d\n" % tuple(f) for f in (F + 1).tolist())
+            fh.writelines(_lines("f %d %d %d\n", (F + 1).ravel().tolist(), 3))
 
 
 def write_ply(path, V, F, UV=None, FUV=None):

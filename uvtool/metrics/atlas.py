@@ -14,6 +14,7 @@ from ..geometry.measures import doublearea, signed_doublearea_2d, unit_box
 from ..topology.adjacency import face_adjacency, face_graph
 from ..topology.edges import boundary_edges, directed_edges, unique_edges
 from ..raster.crossings import crossing_pairs
+from ..sorting import unique_rows_inverse
 from .distortion import distortion_metrics, finite_or_none
 
 
@@ -115,8 +116,7 @@ def _charts_with_self_overlap(UV, FUV, labels, nc):
     pair, inv = np.unique(lab3 * len(UV) + t, return_inverse=True)
     plab, pt = pair // len(UV), pair % len(UV)
     rows = np.column_stack([plab.astype(np.float64), UV[pt]])
-    _, weld = np.unique(rows, axis=0, return_inverse=True)
-    weld = weld.ravel()
+    _, weld = unique_rows_inverse(rows)
     Fw = weld[inv.ravel()].reshape(m, 3)
     wlab = np.zeros(int(Fw.max()) + 1, dtype=np.int64)
     wlab[Fw.ravel()] = lab3
@@ -213,6 +213,11 @@ def atlas_metrics(V, F, UV, FUV=None, degenerate_tol=1e-12):
         boundary self-intersects); and every other key of
         :func:`~uvtool.metrics.distortion.distortion_metrics`.
     """
+    return _atlas_metrics(V, F, UV, FUV, degenerate_tol)[0]
+
+
+def _atlas_metrics(V, F, UV, FUV=None, degenerate_tol=1e-12):
+    """`atlas_metrics`, the chart of each face and the 3D face areas of the unit-size copy."""
     V = np.asarray(V, dtype=np.float64)
     F = np.asarray(F, dtype=np.int64)
     UV = np.asarray(UV, dtype=np.float64)
@@ -242,7 +247,7 @@ def atlas_metrics(V, F, UV, FUV=None, degenerate_tol=1e-12):
         charts_with_self_overlap=(int(out["boundary_self_intersections"] > 0) if nc == 1
                                   else _charts_with_self_overlap(UV, FUV, labels, nc)),
     )
-    return out
+    return out, labels, a3
 
 
 def atlas_measures(V, F, UV, FUV, resolution, padding):
@@ -266,9 +271,9 @@ def atlas_measures(V, F, UV, FUV, resolution, padding):
     """
     from ..raster.coverage import atlas_pixel_report
 
-    metrics = atlas_metrics(V, F, UV, FUV)
-    a = doublearea(unit_box(np.asarray(V, dtype=np.float64))[0], F)  # unit copy: any coordinate range
-    good = a > 1e-12 * max(a.max(initial=0.0), 1e-300)
-    labels = chart_labels(FUV)
+    metrics, labels, a3 = _atlas_metrics(V, F, UV, FUV)
+    # 3D areas of the unit copy (any coordinate range); labels: as `chart_labels`
+    good = a3 > 1e-12 * max(a3.max(initial=0.0), 1e-300)
+    FUV = np.asarray(FUV, dtype=np.int64)
     pixel = atlas_pixel_report(UV, FUV[good], labels[good], resolution, padding)
     return metrics, pixel, labels

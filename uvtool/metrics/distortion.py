@@ -9,6 +9,7 @@ import numpy as np
 from ..geometry import local_gradients, singular_values_2x2
 from ..geometry.measures import doublearea, signed_doublearea_2d, unit_box
 from ..raster.crossings import edge_crossings
+from ..sorting import unique_rows_inverse
 from ..topology import boundary_edges
 
 
@@ -51,8 +52,8 @@ def boundary_self_intersections(UV, FUV, weld=True):
     merge (a chart's own map has no copies).
     """
     if weld:
-        UV, ids = np.unique(UV, axis=0, return_inverse=True)
-        FUV = ids.ravel()[FUV]
+        UV, ids = unique_rows_inverse(UV)
+        FUV = ids[FUV]
     return edge_crossings(UV, boundary_edges(FUV))
 
 

@@ -320,7 +320,7 @@ def atlas_pixel_report(UV, FUV, chart, resolution, padding):
     # one chart alone never overlaps (its two label images agree on every window), so only
     # the covered pixels are needed; the (pixel, face) pairs are folded in chunk by chunk,
     # never held (a fan of slivers has many per pixel)
-    several = len(np.unique(lab)) > 1
+    several = bool(len(lab)) and bool((lab != lab[0]).any())
     big = np.iinfo(np.int32).max  # exact as the filters' float cval
     covered = np.zeros(R * R, dtype=bool)
     if several:
@@ -341,7 +341,8 @@ def atlas_pixel_report(UV, FUV, chart, resolution, padding):
             lo = ndimage.minimum_filter(lo, size=2 * p + 1, mode="constant", cval=big)
         overlapping = int(np.count_nonzero(covered & (hi > lo)))
         hi = lo = None  # freed before the centre bitmap
-    used = np.unique(FUV)
+    used = np.zeros(len(UV), dtype=bool)  # (a mask: a sort of every corner costs more)
+    used[FUV.ravel()] = True
     Q = np.asarray(UV, dtype=np.float64)[used]
     oob = int(np.count_nonzero(((Q < -1e-9) | (Q > 1 + 1e-9)).any(axis=1)))
     util = np.count_nonzero(_bitmap(pixel_chunks(UV, FUV, R, "center"), R)) / float(R * R)
