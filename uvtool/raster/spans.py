@@ -18,8 +18,10 @@ z-buffer of the renderer (`uvtool.raster.zbuffer`).
 
 import numpy as np
 
-#: pixels emitted at once (memory stays at a few hundred MB)
-CHUNK = 1 << 21
+#: pixels emitted at once: a block holds fewer than 2 CHUNK (triangle, column, row) triples of
+#: int64 and their temporaries, about 70 MB (1 << 21 took 80 MB more on a 100-face fan at 2048
+#: for no measurable speed: docs/benchmarks.md, Scaling)
+CHUNK = 1 << 19
 #: rows cut at once (a few tens of float64 temporaries each)
 ROWS = 1 << 16
 #: relative accuracy claimed for the interval ends (see the module docstring)
