@@ -78,3 +78,19 @@ def test_uniform_laplacian_counts_neighbours():
     L = uniform_laplacian(F, 4).toarray()
     assert np.allclose(np.diag(L), [3, 2, 3, 2])
     assert np.allclose(L.sum(axis=1), 0)
+
+
+def test_corner_angles_match_arccos_and_sum_to_pi():
+    from uvtool.operators.cotangent import corner_angles
+
+    rng = np.random.default_rng(4)
+    V = rng.normal(size=(60, 3))
+    F = rng.integers(0, 60, size=(80, 3))
+    F = F[(F[:, 0] != F[:, 1]) & (F[:, 1] != F[:, 2]) & (F[:, 0] != F[:, 2])]
+    th = corner_angles(V, F)
+    for k in range(3):
+        a = V[F[:, (k + 1) % 3]] - V[F[:, k]]
+        b = V[F[:, (k + 2) % 3]] - V[F[:, k]]
+        cos = np.sum(a * b, 1) / np.linalg.norm(a, axis=1) / np.linalg.norm(b, axis=1)
+        assert np.allclose(th[:, k], np.arccos(np.clip(cos, -1, 1)), atol=1e-9)
+    assert np.allclose(th.sum(1), np.pi)

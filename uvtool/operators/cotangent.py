@@ -13,6 +13,16 @@ def cotangent_weights(V, F, with_doublearea=False):
     contribute nothing. ``with_doublearea=True`` also returns twice the face areas
     (m,), computed on the way.
     """
+    dots, dbl = corner_dots(V, F)
+    inv = np.divide(1.0, dbl, out=np.zeros_like(dbl), where=dbl > 0)
+    return (dots * inv[:, None], dbl) if with_doublearea else dots * inv[:, None]
+
+
+def corner_dots(V, F):
+    """Dot products of the two edges leaving each corner (m, 3), and twice the face areas (m,).
+
+    The corner angle is ``atan2(doublearea, dot)`` and its cotangent ``dot / doublearea``.
+    """
     # one contiguous array per coordinate: gathers and products on (m,) arrays run
     # about 3x faster than on (m, 3) rows with cross / einsum
     X = np.ascontiguousarray(np.asarray(V, dtype=np.float64).T)
@@ -30,8 +40,13 @@ def cotangent_weights(V, F, with_doublearea=False):
     dots[:, 0] = -(b[0] * c[0] + b[1] * c[1] + b[2] * c[2])
     dots[:, 1] = -(c[0] * a[0] + c[1] * a[1] + c[2] * a[2])
     dots[:, 2] = -(a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
-    inv = np.divide(1.0, dbl, out=np.zeros_like(dbl), where=dbl > 0)
-    return (dots * inv[:, None], dbl) if with_doublearea else dots * inv[:, None]
+    return dots, dbl
+
+
+def corner_angles(V, F):
+    """Angle at each corner of each face, (m, 3) float64 radians (atan2: exact near 0 and pi)."""
+    dots, dbl = corner_dots(V, F)
+    return np.arctan2(dbl[:, None], dots)
 
 
 def cotangent_triplets(V, F, half=False):

@@ -16,20 +16,9 @@ complex system of LSCM (and cheaper to factor: benchmarks/scaling.py), solved th
 
 import numpy as np
 
-from ..operators.cotangent import cotangent_triplets
+from ..operators.cotangent import corner_dots, triplets_from_weights
 from ..solvers import FixedSolver
 from ..topology import boundary_loops
-
-
-def corner_angles(V, F):
-    """Angle at each corner of each face, (m, 3) float64 radians (atan2: exact near 0 and pi)."""
-    P = np.asarray(V, dtype=np.float64)[F]
-    out = np.empty((len(F), 3))
-    for k in range(3):
-        a = P[:, (k + 1) % 3] - P[:, k]
-        b = P[:, (k + 2) % 3] - P[:, k]
-        out[:, k] = np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), np.einsum("ij,ij->i", a, b))
-    return out
 
 
 def bff(V, F, info=None):
@@ -75,10 +64,13 @@ def bff(V, F, info=None):
     if len(loops) != 1:
         raise ValueError(f"bff needs a disk (one boundary loop), not {len(loops)} loops")
     loop = loops[0]
-    theta = corner_angles(V, F)
-    curvature = np.where(np.isin(np.arange(n), loop), np.pi, 2 * np.pi) - \
-        np.bincount(F.ravel(), weights=theta.ravel(), minlength=n)
-    rows, cols, vals = cotangent_triplets(V, F, half=True)
+    dots, dbl = corner_dots(V, F)  # the corner angles and the cotangent weights from one pass
+    theta = np.arctan2(dbl[:, None], dots)
+    cot = dots * np.divide(1.0, dbl, out=np.zeros_like(dbl), where=dbl > 0)[:, None]
+    full = np.full(n, 2 * np.pi)
+    full[loop] = np.pi
+    curvature = full - np.bincount(F.ravel(), weights=theta.ravel(), minlength=n)
+    rows, cols, vals = triplets_from_weights(F, 0.5 * cot, half=True)  # `cotangent_triplets`
     solver = FixedSolver.from_triplets(n, rows, cols, vals, loop, half=True)
     # u_B = 0: A_II u_I = -K_I (FixedSolver solves Q_uu x_u = -Q_uk x_k - c_u)
     u = solver.solve(np.zeros(len(loop)), c=curvature)
