@@ -13,6 +13,7 @@ _EXPORTS = {
     "atomic_path": "atomic", "atomic_write": "atomic", "check_output_path": "atomic",
     "output_transaction": "atomic",
     "MeshData": "read", "read_mesh": "read",
+    "ObjAsset": "obj_asset", "read_obj_asset": "obj", "write_obj_asset": "obj_asset",
     "write_json": "write", "write_lines": "write", "write_mesh": "write", "write_obj": "write",
     "write_ply": "write", "write_text": "write",
 }

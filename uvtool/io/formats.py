@@ -12,7 +12,7 @@ MESH_READERS = {".obj": "obj", ".ply": "ply", ".off": "off", ".stl": "stl", ".gl
 
 #: extension -> writer ``f(path, V, F, UV=None, FUV=None, **options)``
 MESH_WRITERS = Registry("mesh output format", [
-    Entry(".obj", "uvtool.io.write:write_obj", "Wavefront OBJ: v as read, vt, f v/vt", ("header",)),
+    Entry(".obj", "uvtool.io.write:write_obj", "Wavefront OBJ: v as read, vt, f v/vt (from an OBJ: the rest of the file kept)", ("header",)),
     Entry(".ply", "uvtool.io.write:write_ply", "binary PLY: s, t per vertex, or a texcoord list per face"),
     Entry(".glb", "uvtool.io.glb:write_glb", "binary glTF 2.0 with an embedded texture", ("texture",)),
 ])

@@ -47,9 +47,12 @@ def _fast_numbers(text, rows, width, dtype):
     return A.reshape(rows, width)
 
 
-def _fast_faces(f_rows, n, k):
+def _fast_faces(f_rows, n, k, normals=False):
     """Triangles and their vt indices from face lines that are all triangles written the same
-    way (``a``, ``a/t``, ``a//c`` or ``a/t/c``), in one C call; None otherwise."""
+    way (``a``, ``a/t``, ``a//c`` or ``a/t/c``), in one C call; None otherwise.
+
+    With `normals`, a third value: the corners' vn numbers as written (1-based or negative,
+    unchecked), or None when the faces have none."""
     m = len(f_rows)
     tokens = "\n".join(f_rows).split()
     # 'f' starts every line and nothing else: 4 m tokens with an 'f' every 4th is 3 corners a line
@@ -79,6 +82,8 @@ def _fast_faces(f_rows, n, k):
     Fi = np.where(Fi > 0, Fi - 1, Fi + n)
     if T is not None:
         T = np.where(T > 0, T - 1, T + k)
+    if normals:
+        return Fi, T, (A[:, :, -1] if form[0] == 2 else None)
     return Fi, T
 
 
@@ -101,6 +106,24 @@ def read_obj(path):
     FUV : (m, 3) int64 or None
         Per-corner vt indices, when every face corner has one.
     """
+    return _parse(path, False)
+
+
+def read_obj_asset(path):
+    """Parse an OBJ file as `read_obj` does, and keep the rest of the asset for writing it back.
+
+    Returns
+    -------
+    V, F, UV, FUV
+        Exactly `read_obj`'s results (the same fan triangulation, corner order and checks).
+    asset : uvtool.io.obj_asset.ObjAsset
+        Every statement of the file in order, the polygons behind the triangles and their
+        ``vt``/``vn`` numbers per corner (`uvtool.io.obj_asset.write_obj_asset` writes it back).
+    """
+    return _parse(path, True)
+
+
+def _parse(path, keep):
     with open(path, "rb") as fh:
         text = fh.read().decode("utf-8", errors="replace")
     # a trailing backslash continues a statement on the next line
@@ -114,13 +137,21 @@ def read_obj(path):
     V = _floats(v_rows, 3, "v", path) if v_rows else np.zeros((0, 3))
     UV = _floats(vt_rows, 2, "vt", path) if vt_rows else None
     n, k = len(V), 0 if UV is None else len(UV)
-    fast = _fast_faces(f_rows, n, k)
+    fast = _fast_faces(f_rows, n, k, True) if keep else _fast_faces(f_rows, n, k)
     if fast is not None:
-        F, T = fast
-        return V, F, (UV if T is not None and UV is not None else None), (T if UV is not None else None)
+        F, T = fast[:2]
+        out = V, F, (UV if T is not None and UV is not None else None), (T if UV is not None else None)
+        if not keep:
+            return out
+        m = len(F)
+        # every polygon is a triangle: corner i of the file is corner i of the triangle list
+        N = np.zeros((m, 3), dtype=np.int64) if fast[2] is None else fast[2]
+        return out + (_asset(lines, out, np.arange(0, 3 * m + 1, 3), F.ravel(),
+                             np.full(3 * m, -1, dtype=np.int64) if T is None else T.ravel(), N.ravel(), path),)
     faces = [(lineno, ln) for lineno, ln in enumerate(lines, 1) if ln.startswith("f ")]
     tris, tuv = [], []
     has_uv = UV is not None
+    sizes, cv, ct, cn = [], [], [], []  # with `keep`: each polygon's size, its corners' v, vt, vn
     for lineno, line in faces:
         corners = line.split()[1:]
         if len(corners) < 3:
@@ -146,6 +177,12 @@ def read_obj(path):
                 has_uv = False
             else:
                 ti.append(t - 1 if t > 0 else k + t)
+            if keep:
+                ct.append(-1 if t is None else ti[-1])
+                cn.append(_normal_number(parts))
+        if keep:
+            sizes.append(len(vi))
+            cv.extend(vi)
         for j in range(1, len(vi) - 1):  # fan triangulation
             tris.append((vi[0], vi[j], vi[j + 1]))
             if has_uv:
@@ -158,4 +195,49 @@ def read_obj(path):
         FUV = np.array(tuv, dtype=np.int64)
         if FUV.min() < 0 or FUV.max() >= k:
             raise InputError(f"texture coordinate indices out of range (vt: {k})", path)
-    return V, F, (UV if FUV is not None else None), FUV
+    out = V, F, (UV if FUV is not None else None), FUV
+    if not keep:
+        return out
+    start = np.zeros(len(sizes) + 1, dtype=np.int64)
+    np.cumsum(sizes, out=start[1:])
+    return out + (_asset(lines, out, start, np.array(cv, dtype=np.int64), np.array(ct, dtype=np.int64),
+                         np.array(cn, dtype=np.int64), path),)
+
+
+def _normal_number(parts):
+    """The vn number of a split corner as written (0: none, or not a number: the reader never
+    used normals, so a bad one is not an error; the writer leaves it out and says so)."""
+    if len(parts) < 3 or not parts[2]:
+        return 0
+    try:
+        return int(parts[2])
+    except ValueError:
+        return 0
+
+
+def _asset(lines, read, start, cv, ct, cn, path):
+    """The `ObjAsset` of a parsed file: `read` is ``(V, F, UV, FUV)``, `start` the polygons'
+    corner offsets, `cv`/`ct` the corners' 0-based v/vt (-1 none) and `cn` their vn numbers
+    as written (0 none)."""
+    from .obj_asset import LINE_VN, ObjAsset, line_kinds
+
+    V, _, UV, FUV = read
+    kind = line_kinds(lines)
+    n_vn = int(np.count_nonzero(kind == LINE_VN))
+    notes = []
+    if len(cn) and (np.abs(cn) > n_vn).any():
+        bad = np.abs(cn) > n_vn
+        notes.append(f"{int(bad.sum())} face corners name a normal (vn) that does not exist "
+                     f"(vn: {n_vn}): written without it")
+        cn = np.where(bad, 0, cn)
+    cn = np.where(cn > 0, cn - 1, np.where(cn < 0, cn + n_vn, -1))  # (as v and vt: from the file's end)
+    # the fan of `read_obj`: triangle j of a polygon is its corners 0, j + 1, j + 2
+    sizes = np.diff(start)
+    tri = sizes - 2
+    poly = np.repeat(np.arange(len(sizes)), tri)
+    j = np.arange(len(poly)) - np.repeat(np.cumsum(tri) - tri, tri)
+    first = start[:-1][poly]
+    corners = np.stack([first, first + j + 1, first + j + 2], axis=1)
+    return ObjAsset(lines=lines, kind=kind, V=V, UV=UV, FUV=FUV, corner_start=start, corner_v=cv,
+                    corner_vt=ct, corner_vn=cn, face_polygon=poly, face_corners=corners, notes=notes,
+                    path=str(path))

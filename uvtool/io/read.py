@@ -8,7 +8,7 @@ import numpy as np
 
 from ..errors import InputError
 from .formats import MESH_READERS, extension
-from .obj import read_obj
+from .obj import read_obj, read_obj_asset
 from .off import read_off
 
 
@@ -29,6 +29,9 @@ class MeshData:
     path : str
     notes : list of dict
         What reading changed, e.g. welded STL vertices.
+    asset : uvtool.io.obj_asset.ObjAsset or None
+        With ``read_mesh(..., asset=True)`` of an OBJ: the rest of the file (statements,
+        polygons, normals), for `uvtool.io.obj_asset.write_obj_asset`.
     """
 
     V: np.ndarray
@@ -37,6 +40,7 @@ class MeshData:
     FUV: np.ndarray = None
     path: str = ""
     notes: list = field(default_factory=list)
+    asset: object = None
 
 
 def _check_file(path):
@@ -77,7 +81,7 @@ def _load(path, file_type, **kwargs):
     return loaded
 
 
-def read_mesh(path, with_uv=False):
+def read_mesh(path, with_uv=False, asset=False):
     """Read a triangle mesh, keeping its vertex order and count as in the file.
 
     OBJ is parsed by `uvtool.io.obj` (trimesh splits OBJs per material, which
@@ -90,6 +94,10 @@ def read_mesh(path, with_uv=False):
         OBJ, PLY, OFF, STL, GLB or glTF file.
     with_uv : bool
         Also read texture coordinates (per corner, so seams are kept).
+    asset : bool
+        For an OBJ, also keep the rest of the file in ``MeshData.asset``
+        (`uvtool.io.obj.read_obj_asset`; V, F, UV and FUV are the same either way). Other
+        formats ignore it.
 
     Returns
     -------
@@ -104,8 +112,9 @@ def read_mesh(path, with_uv=False):
     """
     path = os.fspath(path)
     file_type = _check_file(path)
+    kept = None
     if file_type == "obj":
-        V, F, UV, FUV = read_obj(path)
+        V, F, UV, FUV, *kept = read_obj_asset(path) if asset else read_obj(path)
         mesh = None
     elif file_type == "off":
         V, F = read_off(path)
@@ -126,7 +135,7 @@ def read_mesh(path, with_uv=False):
     bad = ~np.isfinite(V).all(axis=1)
     if bad.any():
         raise InputError(f"{int(bad.sum())} vertices have non-finite coordinates (first: {int(np.argmax(bad))})", path)
-    data = MeshData(V=V, F=F, path=path)
+    data = MeshData(V=V, F=F, path=path, asset=kept[0] if kept else None)
     if file_type == "stl":
         _weld_stl(data)
     if with_uv:

@@ -11,7 +11,7 @@ from ..metrics.deformation import deformation_metrics
 from ..deform.handles import build_handles
 from ..io.handles import read_handle_file
 from ..deform.registry import DEFORM_METHODS
-from .outputs import write_mesh_output
+from .outputs import keeps_asset, write_mesh_output
 from .report import Clock, check_outputs, file_header, finish, header, transactional
 
 log = logging.getLogger("uvtool")
@@ -61,7 +61,7 @@ def deform_file(inp, out, handles, method=None, steps=1, weight=None, report=Non
         raise InputError("--steps must be within 1..10000")
     paths = _frame_paths(os.fspath(out), steps)
     check_outputs(*paths, report, inputs=(inp, handles))
-    mesh = read_mesh(inp, with_uv=True)
+    mesh = read_mesh(inp, with_uv=True, asset=keeps_asset(out))
     V, F = mesh.V, mesh.F
     h = read_handles(handles, V)
     if weight is not None:
@@ -88,8 +88,10 @@ def deform_file(inp, out, handles, method=None, steps=1, weight=None, report=Non
     clock.lap("solve")
     out_frames = []
     for p, (Xf, s, info, res) in zip(paths, frames):
-        write_mesh_output(p, Xf, F, mesh.UV, mesh.FUV, header=file_header(f"deform --method {method}", source=inp,
-                                                                   handles=handles, fraction=f"{s:g}"))
+        notes += [n for n in write_mesh_output(p, Xf, F, mesh.UV, mesh.FUV, asset=mesh.asset,
+                                               header=file_header(f"deform --method {method}", source=inp,
+                                                                  handles=handles, fraction=f"{s:g}"))
+                  if n not in notes]
         out_frames.append({"file": p, "fraction": s, "handle_residual": res, **info,
                            "metrics": deformation_metrics(V, Xf, F)})
     clock.lap("write")

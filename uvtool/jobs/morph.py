@@ -10,7 +10,7 @@ from ..io import output_transaction, read_mesh
 from ..geometry.measures import signed_volume, surface_area
 from ..morph.common import check_keys, check_weights, frame_times, path_weights
 from ..morph.registry import MORPH_METHODS
-from .outputs import write_mesh_output
+from .outputs import keeps_asset, write_mesh_output
 from .report import Clock, check_outputs, file_header, finish, header, transactional
 
 
@@ -83,7 +83,7 @@ def morph_files(inputs, outdir, frames=None, times=None, weights=None, method=No
         check_outputs(report, inputs=inputs)
         if not os.access(parent, os.W_OK | os.X_OK):
             raise InputError("folder of the output folder is not writable", outdir)
-    meshes = [read_mesh(p, with_uv=(i == 0)) for i, p in enumerate(inputs)]
+    meshes = [read_mesh(p, with_uv=(i == 0), asset=(i == 0 and keeps_asset(names[0]))) for i, p in enumerate(inputs)]
     check_keys([(m.V, m.F) for m in meshes], [str(p) for p in inputs])
     clock.lap("read")
     created = not os.path.isdir(outdir)
@@ -117,13 +117,14 @@ def _frames(meshes, plan, names, method, path, inputs, outdir, report, options, 
         if not np.isfinite(V).all():
             raise ProcessingError(f"frame {i} (t = {t}) has non-finite coordinates", inputs[0])
         vol, area = signed_volume(V, A.F), surface_area(V, A.F)
-        write_mesh_output(name, V, A.F, A.UV, A.FUV, header=file_header(f"morph --method {method}", keys=keys, t=t))
+        written = write_mesh_output(name, V, A.F, A.UV, A.FUV, asset=A.asset,
+                                    header=file_header(f"morph --method {method}", keys=keys, t=t))
         out_frames.append({
             "index": i, "t": t, "weights": w.tolist(),
             "volume": vol, "area": area,
             "volume_ratio": [vol / v if v else None for v in vols],
             "area_ratio": [area / a if a else None for a in areas],
-            **info, "file": name,
+            **info, "file": name, **({"notes": written} if written else {}),
         })
         if progress is not None:
             progress(i + 1, len(plan))

@@ -18,7 +18,7 @@ from ..param import METHODS
 from ..param.fit import fit_unit_square, orient_positive
 from ..topology import check_disk
 from ..topology.repair import CleanMesh, clean_mesh, normalize_positions, restore_faces
-from .outputs import write_mesh_output
+from .outputs import keeps_asset, write_mesh_output
 from .report import Clock, check_outputs, file_header, finish, header, jsonable, transactional
 
 
@@ -187,7 +187,9 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
     (closed, several components, holes, non-manifold), and a disk whose single chart fails
     the checks, goes through the atlas pipeline (`atlas_layout`). ``method="xatlas"`` runs the
     xatlas baseline instead. The output mesh keeps the input's vertex list exactly (order,
-    count, values); UVs go to ``vt`` and ``f v/vt``. Nothing is written unless everything
+    count, values); UVs go to ``vt`` and ``f v/vt`` (an OBJ from an OBJ keeps the rest of the
+    file: normals as ``f v/vt/vn``, materials, groups, polygons, comments:
+    `uvtool.io.obj_asset`). Nothing is written unless everything
     succeeded; each file is written atomically.
 
     Parameters
@@ -214,7 +216,7 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
     check_outputs(out, report, chart_ids, layout, heatmap, inputs=(inp,))
     max_stretch = MAX_STRETCH if max_stretch is None else float(max_stretch)
     clock = Clock()
-    mesh = read_mesh(inp)
+    mesh = read_mesh(inp, asset=keeps_asset(out))
     clock.lap("read")
     # compute on a centred, unit-size copy: robust for any coordinate range
     Vn, _, extent = normalize_positions(mesh.V, inp)
@@ -260,7 +262,8 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
         broken = [k for k, v in guarantees.items() if v is False or (v is not True and v != 0)]
         if broken:
             raise ProcessingError("internal check failed: " + ", ".join(f"{k}={guarantees[k]}" for k in broken), inp)
-    write_mesh_output(out, mesh.V, F_all, UV, FUV, header=file_header(f"unwrap --method {lay.method}", source=inp))
+    notes += write_mesh_output(out, mesh.V, F_all, UV, FUV, header=file_header(f"unwrap --method {lay.method}", source=inp),
+                               asset=mesh.asset, dropped_faces=laid_out.duplicate_face_ids)
     if chart_ids is not None:
         write_lines(chart_ids, (np.zeros(len(F_all), dtype=np.int64) if lay.mode == "disk" else labels).tolist())
     clock.lap("write")
