@@ -62,13 +62,14 @@ def test_slim_starts_from_the_projection_only_where_it_would_stop_at_once():
     V[:, 2] = 0.002 * np.sin(3 * V[:, 0]) * np.cos(2 * V[:, 1])
     info = {}
     slim(V, F, info=info)
-    assert info["start"] == "projection" and info["iterations"] == 0
+    assert info["start"] == "projection" and info["iterations"] == 0 and info["injective"]
     assert info["energy"][0] - 4 <= 1e-5 * info["energy"][0]
 
     V[:, 2] = 0.08 * np.sin(3 * V[:, 0]) * np.cos(2 * V[:, 1])
     info = {}
     slim(V, F, info=info)
     assert info["start"] in ("bff", "lscm")
+    assert info["injective"] == (info["iterations"] == 0)
     G, A = local_gradients(V, F)
     P = projection(V, F)
     d1, d2 = P[F[:, 1]] - P[F[:, 0]], P[F[:, 2]] - P[F[:, 0]]

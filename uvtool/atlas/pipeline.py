@@ -654,7 +654,7 @@ def build_atlas(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, r
                  rotations=rotations, translations=translations)
 
 
-def single_chart_problem(UV, F):
+def single_chart_problem(UV, F, simple_boundary=False):
     """Why a one-chart flattening of a disk fails the atlas guarantees (a str), or None.
 
     Parameters
@@ -662,6 +662,9 @@ def single_chart_problem(UV, F):
     UV : (n, 2) float64
     F : (m, 3) int64
         Counter-clockwise where not flipped.
+    simple_boundary : bool
+        The boundary is already known not to cross itself (the flattener checked this map or
+        a similar copy of it): only the faces are tested.
     """
     from ..metrics.distortion import boundary_self_intersections
     from .charts import bad_faces
@@ -669,6 +672,8 @@ def single_chart_problem(UV, F):
     bad = int(bad_faces(UV, F).sum())
     if bad:
         return f"{bad} flipped or degenerate triangles"
+    if simple_boundary:
+        return None
     crossings = boundary_self_intersections(UV, F, weld=False)  # one UV per vertex: no copies
     if crossings:
         return f"the boundary crosses itself {crossings} times"

@@ -117,7 +117,8 @@ def disk_layout(clean, disk, method, options, resolution, padding, texels_per_un
     from ..atlas import pack_single_chart, single_chart_problem
 
     UVd, info = unwrap_arrays(clean.V, clean.F, method, options, path=path, disk=disk)
-    problem = single_chart_problem(UVd, info["F"])
+    # (the fit into the unit square is a similarity: a boundary checked before it stays simple)
+    problem = single_chart_problem(UVd, info["F"], simple_boundary=bool(info["method_info"].get("injective")))
     if problem is not None:
         return None, problem
     topo = dict(info["topology"])

@@ -299,8 +299,10 @@ def slim(V, F, iterations=30, tol=1e-5, init=None, info=None, solve="block", inn
     init : (n, 2) float64, optional
         A flip-free starting map (default: `start_map`).
     info : dict, optional
-        Filled with ``energy`` per iteration (the first is the start), ``iterations`` and
-        ``start`` (``projection``, ``bff``, ``lscm``, ``tutte`` or ``init``: `start_map`).
+        Filled with ``energy`` per iteration (the first is the start), ``iterations``,
+        ``start`` (``projection``, ``bff``, ``lscm``, ``tutte`` or ``init``: `start_map`) and
+        ``injective`` (True when the result is a start that `start_map` checked: flip-free
+        with a simple boundary).
     solve : {"block", "exact"}
         ``exact`` factors the coupled 2n x 2n proxy (plain SLIM). ``block`` (default)
         runs `inner` conjugate-gradient steps preconditioned by the exactly
@@ -358,4 +360,7 @@ def slim(V, F, iterations=30, tol=1e-5, init=None, info=None, solve="block", inn
         info["energy"] = energies
         info["iterations"] = len(energies) - 1
         info["start"] = start
+        # a conformal or projected start was checked flip-free with a simple boundary: if no
+        # step moved it, the map is injective (locally injective, injective on the boundary)
+        info["injective"] = start in ("projection", "bff", "lscm") and len(energies) == 1
     return UV
