@@ -13,7 +13,7 @@ isometric flattenings of the soup issue's random triangles). Utilization = fract
 triangles (`atlas_pixel_report`); the padding check must give 0 overlapping pixels.
 
     python benchmarks/pack.py [--resolution 2048] [--padding 4] [--xatlas] [--real-only]
-                              [--strategy grid|skyline|rows] [--large] [--cache DIR]
+                              [--strategy grid|skyline|rows] [--large] [--assets] [--cache DIR]
 """
 
 import argparse
@@ -128,15 +128,18 @@ def _large_mesh_files(cache):
     return sorted(d.iterdir())
 
 
-def real_chart_sets(cache, large=False):
+def real_chart_sets(cache, large=False, assets=False):
     """(group/name, charts, cleaned V, F) of every shared mesh with faces, charts cached; with
-    `large` also the large meshes of benchmarks/atlas.py."""
+    `large` also the large meshes of benchmarks/atlas.py, with `assets` the low-poly game
+    assets of shared/meshes/assets (segmented in this process: workers=1)."""
     from uvtool.atlas.pipeline import segment
     from uvtool.io import read_mesh
     from uvtool.topology.repair import clean_mesh, normalize_positions
 
     cache.mkdir(parents=True, exist_ok=True)
     groups = [(grp, sorted((SHARED_MESHES / grp).iterdir())) for grp in ("closed", "disk", "dirty")]
+    if assets and (SHARED_MESHES / "assets").is_dir():
+        groups.append(("assets", sorted((SHARED_MESHES / "assets").iterdir())))
     if large:
         groups.append(("large", _large_mesh_files(cache)))
     for grp, paths in groups:
@@ -149,7 +152,8 @@ def real_chart_sets(cache, large=False):
                 c = clean_mesh(Vn, m.F)
                 dst = cache / f"{grp}__{p.name}.npz"
                 if not dst.exists():
-                    seg = segment(c.V, c.F, method="arap", flatten_options={"iterations": 10, "tol": 1e-3})
+                    seg = segment(c.V, c.F, method="arap", flatten_options={"iterations": 10, "tol": 1e-3},
+                                  workers=1)
                     np.savez(dst, n=len(seg.charts), **{f"uv{i}": ch.UV for i, ch in enumerate(seg.charts)},
                              **{f"f{i}": ch.F for i, ch in enumerate(seg.charts)})
             except Exception as exc:  # a mesh the pipeline cannot chart: listed, not packed
@@ -174,11 +178,11 @@ def xatlas_utilization(V, F, R, pad):
     return atlas_pixel_report(UV, I, lab[I[:, 0]], R, pad)["utilization"]
 
 
-def real_table(R, pad, cache, with_xatlas, strategy=None, large=False):
+def real_table(R, pad, cache, with_xatlas, strategy=None, large=False, assets=False):
     print("| mesh | charts | faces | utilization | xatlas | time s | cpu s | scales tried | strategy | overlapping px |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     utils, wins, nx = [], 0, 0
-    for name, charts, V, F in real_chart_sets(cache, large):
+    for name, charts, V, F in real_chart_sets(cache, large, assets):
         try:
             dt, info, rep = evaluate(charts, R, pad, strategy)
         except Exception as exc:  # e.g. a mesh whose charting left no chart: listed, not packed
@@ -209,12 +213,13 @@ def main():
                     help="force a placement strategy (default: by chart count)")
     ap.add_argument("--cache", default="/tmp/uvtool-pack-charts", help="directory of the cached chart sets")
     ap.add_argument("--large", action="store_true", help="also the large meshes of benchmarks/atlas.py (369k to 1M faces)")
+    ap.add_argument("--assets", action="store_true", help="also the low-poly game assets of shared/meshes/assets")
     args = ap.parse_args()
     R, pad = args.resolution, args.padding
     import pathlib
 
     print(f"resolution {R}, padding {pad}\n")
-    real_table(R, pad, pathlib.Path(args.cache), args.xatlas, args.strategy, args.large)
+    real_table(R, pad, pathlib.Path(args.cache), args.xatlas, args.strategy, args.large, args.assets)
     if args.real_only:
         return
     sets = []

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from uvtool.atlas.pack import grid, pack_charts, search
+from uvtool.atlas.pack import footprint, grid, pack_charts, search
 from uvtool.atlas.pack.footprint import Charts
 from uvtool.errors import InputError, ProcessingError
 from uvtool.raster.coverage import (
@@ -487,6 +487,11 @@ def test_grid_lowest_matches_brute_force(monkeypatch, batch, kw):
         key = np.where(ok, got + kh, 1 << 40)
         j = int(np.lexsort((xs, key))[0])
         assert (int(key[j]), int(xs[j])) == best, c
+        # a known reachable key (the refinement passes the coarse winner's) prunes, never changes the winner
+        again = atlas.lowest([(ru, h, kh)], [xs], best[0])
+        key2 = np.where(again < grid.NONE, again + kh, 1 << 40)
+        j2 = int(np.lexsort((xs, key2))[0])
+        assert (int(key2[j2]), int(xs[j2]), int(again[j2])) == (best[0], best[1], int(got[j])), c
         x, y = int(xs[j]), int(got[j])
         assert not any(occ[x + i, y + j0:y + j1 + 1].any() for i, j0, j1 in ru)  # feasible
         atlas.put(ru, x, y, h)
@@ -496,9 +501,111 @@ def test_grid_lowest_matches_brute_force(monkeypatch, batch, kw):
         for col in range(0, Rc, 7):
             free = ~occ[col]
             for k in range(atlas.K):
-                L = 1 << k
+                L = int(atlas.thr[k])
                 starts = [t for t in range(Rc - L + 1) if free[t:t + L].all()]
                 assert atlas.ffit[col, k] == (starts[0] if starts else Rc)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_footprint_runs_match_brute_force(seed):
+    """`footprint._runs` (run ends from sparse value changes) gives every maximal vertical
+    run (sorted by column, then row) and horizontal run (sorted by row, then column) of a
+    block image, as a plain scan finds them; `footprint._dilate` is the square dilation."""
+    rng = np.random.default_rng(seed)
+    for _ in range(20):
+        h, w = int(rng.integers(1, 40)), int(rng.integers(1, 40))
+        blk = np.zeros((h + 2, w + 1), bool)
+        blk[1:-1, :-1] = rng.random((h, w)) < rng.uniform(0.05, 0.95)
+        cols, rws = footprint._runs(blk)
+        want_c, want_r = [], []
+        for i in range(w):
+            j = 0
+            while j < h:
+                if blk[j + 1, i]:
+                    j1 = j
+                    while j1 + 1 < h and blk[j1 + 2, i]:
+                        j1 += 1
+                    want_c.append((i, j, j1))
+                    j = j1 + 1
+                else:
+                    j += 1
+        for j in range(h):
+            i = 0
+            while i < w:
+                if blk[j + 1, i]:
+                    i1 = i
+                    while i1 + 1 < w and blk[j + 1, i1 + 1]:
+                        i1 += 1
+                    want_r.append((j, i, i1))
+                    i = i1 + 1
+                else:
+                    i += 1
+        assert [tuple(r) for r in cols] == want_c
+        assert [tuple(r) for r in rws] == want_r
+        d = int(rng.integers(1, 4))
+        assert (footprint._dilate(blk, d) == ndimage.binary_dilation(blk, np.ones((2 * d + 1,) * 2))).all()
+
+
+def _brute_tables(occ):
+    """Next-occupied, next-free, first-fit and skyline tables of an occupancy, by plain loops."""
+    Rc = occ.shape[0]
+    nocc = np.full((Rc, Rc + 1), Rc)
+    nfree = np.full((Rc, Rc + 1), grid.NONE)
+    thr = grid.Atlas(Rc).thr  # the run length classes
+    assert thr[0] == 1 and (np.diff(thr) > 0).all() and thr[-1] <= Rc
+    K = len(thr)
+    ffit = np.full((Rc, K), Rc)
+    sky = np.zeros(Rc, dtype=np.int64)
+    for i in range(Rc):
+        for j in range(Rc - 1, -1, -1):
+            nocc[i, j] = j if occ[i, j] else nocc[i, j + 1]
+            nfree[i, j] = nfree[i, j + 1] if occ[i, j] else j
+        taken = np.flatnonzero(occ[i])
+        sky[i] = taken[-1] + 1 if len(taken) else 0
+        for k in range(K):
+            L = int(thr[k])
+            starts = [t for t in range(Rc - L + 1) if not occ[i, t:t + L].any()]
+            ffit[i, k] = starts[0] if starts else Rc
+    return nocc, nfree, ffit, sky
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_grid_put_tables_match_recomputed(seed):
+    """`Atlas.put` updates its tables incrementally (only the windows a footprint changes):
+    after every one of many random placements (concave footprints with holes under and
+    between them, every turn, anywhere free) they equal the tables recomputed from scratch
+    from the occupancy."""
+    rng = np.random.default_rng(seed)
+    Rc = 37
+    atlas = grid.Atlas(Rc)
+    occ = np.zeros((Rc, Rc), bool)
+    placed = 0
+    for step in range(400):
+        w, h = int(rng.integers(1, 12)), int(rng.integers(1, 12))
+        Bm = rng.random((h, w)) < rng.uniform(0.3, 0.9)  # (rows, columns), holes and several runs
+        if not Bm.any():
+            continue
+        blk = np.zeros((h + 2, w + 1), bool)
+        blk[1:-1, :-1] = Bm
+        cols, rws = footprint._runs(blk)
+        ru, tw, th = grid.turned_runs(int(rng.integers(4)), w, h, cols, rws)
+        x, y = int(rng.integers(0, Rc - tw + 1)), int(rng.integers(0, Rc - th + 1))
+        if rng.random() < 0.5:  # often low: dense stacks with holes under overhangs
+            y = int(rng.integers(0, max(1, min(Rc - th + 1, 6 + placed))))
+        if any(occ[x + i, y + j0:y + j1 + 1].any() for i, j0, j1 in ru):
+            continue
+        atlas.put(ru, x, y, th)
+        for i, j0, j1 in ru:
+            occ[x + i, y + j0:y + j1 + 1] = True
+        placed += 1
+        if placed % 7 == 0 or step == 399:
+            nocc, nfree, ffit, sky = _brute_tables(occ)
+            assert ((atlas.nocc[:, :Rc] == np.arange(Rc)) == occ).all()
+            assert (atlas.nocc == nocc).all(), step
+            assert (atlas.nfree == nfree).all(), step
+            assert (atlas.ffit == ffit).all(), step
+            assert (atlas.sky == sky).all(), step
+    assert placed > 40 and occ.mean() > 0.3
 
 
 def _twelve_polygons():
@@ -547,6 +654,38 @@ def test_pack_polish_trials_and_scale(monkeypatch):
     assert info["texels_per_unit"] > info0["texels_per_unit"]
     assert _brute_padding_violations(charts, placed, 256, 2) == []
     _check_rigid(charts, placed, info, 256)
+
+
+def test_pack_polish_skips_failed_configurations_and_repeats(monkeypatch):
+    """The polish never tries a configuration at or above a scale where it failed, and
+    configurations whose orders coincide (two charts: every order is the same) are placed
+    once per scale: fewer grid placements than trials, same result as placing each."""
+    runs, places = [], []
+    real_run, real_place = search._Trials.run, grid.place
+
+    def run(self, s, *cfg):
+        h = real_run(self, s, *cfg)
+        runs.append((s, cfg[0] if cfg else 0, h <= self.R))
+        return h
+
+    def place(*a, **k):
+        places.append(1)
+        return real_place(*a, **k)
+
+    monkeypatch.setattr(search._Trials, "run", run)
+    monkeypatch.setattr(grid, "place", place)
+    for charts in (_twelve_polygons(), _twelve_polygons()[:2]):
+        runs.clear()
+        places.clear()
+        placed, info = pack_charts(charts, 256, 2)
+        failed = {}
+        for s, cfg, fit in runs:
+            assert s < failed.get(cfg, np.inf)
+            if not fit:
+                failed[cfg] = min(failed.get(cfg, np.inf), s)
+        assert info["trials"] == len(runs)
+        assert _brute_padding_violations(charts, placed, 256, 2) == []
+    assert len(places) < len(runs)  # (two charts: repeated configurations placed once)
 
 
 def test_pack_fixed_scale_falls_back_to_other_configurations(monkeypatch):

@@ -508,8 +508,7 @@ class Charts:
         for c in np.flatnonzero(sel):
             Bm = canvas[base[c]:base[c + 1]].reshape(H[c] + 2, st[c])
             if d > 0:
-                Bm = ndimage.maximum_filter1d(Bm.view(np.uint8), 2 * d + 1, axis=0, mode="constant")
-                Bm = ndimage.maximum_filter1d(Bm, 2 * d + 1, axis=1, mode="constant").view(bool)
+                Bm = _dilate(Bm, d)
                 Bm[0] = Bm[-1] = False  # clip to the box
                 Bm[:, -1] = False
             runs[c] = _runs(Bm)
@@ -520,16 +519,45 @@ class Charts:
 _CROSSINGS = 1 << 20
 
 
+def _dilate(Bm, d):
+    """Boolean image `Bm` dilated by ``d`` in both axes (a ``(2d + 1)^2`` square), by shifted ors."""
+    out = Bm.copy()
+    for k in range(1, d + 1):
+        out[k:] |= Bm[:-k]
+        out[:-k] |= Bm[k:]
+    mid = out.copy()
+    for k in range(1, d + 1):
+        out[:, k:] |= mid[:, :-k]
+        out[:, :-k] |= mid[:, k:]
+    return out
+
+
+def _sparse_nonzero(x):
+    """`np.flatnonzero` of a contiguous boolean array with few True entries: words of 8
+    entries first, then the entries of the nonzero words."""
+    x = x.reshape(-1)
+    m = len(x) // 8 * 8
+    nz = np.flatnonzero(x[:m].view(np.uint64))
+    r, c = np.nonzero(x[:m].reshape(-1, 8)[nz])
+    return np.r_[nz[r] * 8 + c, np.flatnonzero(x[m:]) + m]
+
+
 def _runs(Bm, p=1):
-    """Vertical and horizontal runs of a block image ``(H + 2p, W + 1)`` (rows, columns)."""
-    T = Bm.T
-    s = np.nonzero(T[:, 1:] & ~T[:, :-1])  # run starts: (column, row index - 1)
-    e = np.nonzero(T[:, :-1] & ~T[:, 1:])
-    cols = np.stack([s[0], s[1] + 1 - p, e[1] - p], axis=1)
-    S = Bm.copy()
-    S[:, 1:] &= ~Bm[:, :-1]
-    E = Bm.copy()
-    E[:, :-1] &= ~Bm[:, 1:]
-    s, e = np.nonzero(S), np.nonzero(E)
-    rows = np.stack([s[0] - p, s[1], e[1]], axis=1)
+    """Vertical and horizontal runs of a block image ``(H + 2p, W + 1)`` (rows, columns).
+
+    The first and last rows and the last column of `Bm` are empty, so along a column (and
+    along the image read row after row) the changes of value alternate start, end, start,
+    end: the changes between rows j and j + 1, ordered by column then row, and the changes
+    between consecutive entries of the flat image, give the runs.
+    """
+    Wp = Bm.shape[1]
+    t = _sparse_nonzero(Bm[1:] != Bm[:-1])  # between rows j and j + 1 at t = j * Wp + i
+    j, i = np.divmod(t, Wp)
+    t = t[np.lexsort((j, i))]
+    j, i = np.divmod(t, Wp)
+    cols = np.stack([i[0::2], j[0::2] + 1 - p, j[1::2] - p], axis=1)
+    f = Bm.reshape(-1)
+    t = _sparse_nonzero(f[1:] != f[:-1])
+    s, e = t[0::2] + 1, t[1::2]
+    rows = np.stack([s // Wp - p, s % Wp, e % Wp], axis=1)
     return cols.astype(np.int64), rows.astype(np.int64)

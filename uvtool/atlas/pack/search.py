@@ -23,9 +23,11 @@ the atlas.
    (`CONFIGS`: order by area, bounding box area, half perimeter or longest side,
    `placement_order`; key from centre of mass to top) are tried at `POLISH_STEP` times the
    best scale found, up to ``min(POLISH_MAX, POLISH_WORK // n)`` placements for n charts
-   (about the work of one scale trial at 45 charts). A fixed `texels_per_unit` tries the
-   configurations in turn until one fits. Every placement is deterministic, so is the
-   result.
+   (about the work of one scale trial at 45 charts). A configuration that failed at some
+   scale is not tried again at that scale or above (on the shared meshes such a retry never
+   fitted), and configurations whose orders coincide at one scale (few charts) are placed
+   once (the trial still counts). A fixed `texels_per_unit` tries the configurations in
+   turn until one fits. Every placement is deterministic, so is the result.
 """
 
 import math
@@ -162,6 +164,8 @@ def pack_chart_arrays(charts, resolution=2048, padding=4, texels_per_unit=None, 
 
     orders = {}  # placement orders by name (CONFIGS)
     cache = {}  # footprints of the last scale, shared by the configurations
+    memo = {}  # grid placements of the last scale by (order, key weight): configurations whose
+    # orders coincide (few charts) place alike, once
 
     def attempt(s, cfg=0):
         name, kw = CONFIGS[cfg]
@@ -182,8 +186,13 @@ def pack_chart_arrays(charts, resolution=2048, padding=4, texels_per_unit=None, 
             cache["s"] = s
             cache["fps"] = [ch.footprints(s, r, 0, None, g)] + [
                 ch.footprints(s, r, v, big, g) for v in range(1, len(ch.variants))]
+            cache["turned"] = {}
+            memo.clear()
         fps = cache["fps"]
-        height, place = grid.place(order, fps, R, g, kw)
+        key = (order.tobytes(), kw)
+        if key not in memo:
+            memo[key] = grid.place(order, fps, R, g, kw, cache["turned"])
+        height, place = memo[key]
         return height, (s, [f[0] for f in fps], place)
 
     trials = 0
@@ -302,11 +311,17 @@ def _search_scale(attempt, ch, R, r, fill, max_trials, tol, size=None, extra=0, 
             s = math.sqrt(t.best_s * t.fail_s)
     t.result(ch, size, padding)  # (raises when nothing fits)
     # polish: the other placement configurations, each at a scale POLISH_STEP above the
-    # best fit (packing is not monotone in the scale: a slightly larger one may fit)
+    # best fit (packing is not monotone in the scale: a slightly larger one may fit); a
+    # configuration is not tried again at or above a scale where it failed
+    failed = {0: t.fail_s}  # least failing scale of each configuration
     for i in range(extra):
         if t.best_s >= s_max:
             break
-        t.run(min(s_max, t.best_s * POLISH_STEP), (1 + i) % len(CONFIGS))
+        s, cfg = min(s_max, t.best_s * POLISH_STEP), (1 + i) % len(CONFIGS)
+        if failed.get(cfg, math.inf) <= s:
+            continue
+        if t.run(s, cfg) > R:
+            failed[cfg] = min(failed.get(cfg, math.inf), s)
     return t.result(ch, size, padding)
 
 
