@@ -864,3 +864,22 @@ def test_fast_rect_angles_reach_the_least_area():
     e = np.roll(tri, -1, 0) - tri
     longest = int(np.argmax(np.linalg.norm(e, axis=1)))
     assert np.isclose(Q[longest, 1], Q[(longest + 1) % 3, 1])
+
+
+def test_rotated_extents_equal_projections_of_every_hull_vertex():
+    """The bisected support values of `_rotated_extents` against all vertices projected."""
+    from scipy.spatial import ConvexHull
+
+    from uvtool.atlas.pack.footprint import _rotated_extents
+
+    rng = np.random.default_rng(8)
+    for n in (3, 5, 40, 2000):
+        P = rng.normal(size=(n, 2)) * [1.0, rng.uniform(0.2, 1.0)]
+        H = P[ConvexHull(P).vertices]
+        e = np.roll(H, -1, axis=0) - H
+        t = np.r_[-np.arctan2(e[:, 1], e[:, 0]), rng.uniform(-7, 7, 300)]  # edge angles are ties
+        w, h = _rotated_extents(H, t)
+        x = H[:, :1] * np.cos(t) - H[:, 1:] * np.sin(t)
+        y = H[:, :1] * np.sin(t) + H[:, 1:] * np.cos(t)
+        assert np.allclose(w, x.max(0) - x.min(0), rtol=1e-12, atol=1e-12)
+        assert np.allclose(h, y.max(0) - y.min(0), rtol=1e-12, atol=1e-12)

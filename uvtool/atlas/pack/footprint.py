@@ -168,6 +168,11 @@ def _boundary_segments(F, n_vertices):
     return np.where((net > 0)[:, None], np.stack([u, v], 1), np.stack([v, u], 1))
 
 
+#: near-ties of `_rect_angle` are rescored by projecting every hull vertex up to this many
+#: (vertex, angle) pairs
+_EXACT_TIES = 1 << 20
+
+
 def _rect_angle(P, square=False):
     """Rotation angle turning the point set to its min-area (or min-square) bounding rectangle.
 
@@ -192,19 +197,46 @@ def _rect_angle(P, square=False):
     t = -np.arctan2(e[:, 1], e[:, 0])  # rotating calipers: one side along a hull edge
     if square:  # the smallest square is not always at an edge angle: add a fine grid
         t = np.r_[t, np.linspace(0, np.pi / 2, 361)]
-    best, best_t = np.inf, 0.0
-    for c0 in range(0, len(t), 512):  # (h, 512) projections at a time
-        tt = t[c0:c0 + 512]
-        cs, sn = np.cos(tt), np.sin(tt)
+    w, h = _rotated_extents(H, t)
+    score = np.maximum(w, h) if square else w * h
+    # the near-best ones again by projecting every hull vertex, so that ties fall as they did
+    # when every angle was scored that way (only these can win the rule below); not where
+    # that is the quadratic work avoided (a round chart: every angle is a near-tie)
+    near = np.flatnonzero(score <= score.min() * (1 + 1e-9))
+    if len(near) * len(H) <= _EXACT_TIES:
+        cs, sn = np.cos(t[near]), np.sin(t[near])
         x = H[:, :1] * cs - H[:, 1:] * sn
         y = H[:, :1] * sn + H[:, 1:] * cs
-        w = x.max(0) - x.min(0)
-        h = y.max(0) - y.min(0)
-        score = np.maximum(w, h) if square else w * h
-        k = int(np.argmin(score))
+        w, h = x.max(0) - x.min(0), y.max(0) - y.min(0)
+        score[near] = np.maximum(w, h) if square else w * h
+    best, best_t = np.inf, 0.0
+    for c0 in range(0, len(t), 512):  # blocks of 512 as the projections were once made: the same ties
+        k = c0 + int(np.argmin(score[c0:c0 + 512]))
         if score[k] < best * (1 - 1e-12):  # the first of near-ties (deterministic)
-            best, best_t = score[k], float(tt[k])
+            best, best_t = score[k], float(t[k])
     return best_t
+
+
+def _rotated_extents(H, t):
+    """Widths and heights of the convex polygon H turned by each angle t.
+
+    H (h, 2) counter-clockwise (`ConvexHull` order); t (T,) radians. Each extent is two
+    support values, found by bisection over the hull's outward normal angles (increasing
+    along a counter-clockwise hull): O((h + T) log h) instead of all h x T projections (a
+    10,000-vertex disk chart: 0.02 s instead of 1.3 s). The bisected vertex and its two
+    neighbours are projected, which absorbs the rounding of angles at ties.
+    """
+    h = len(H)
+    e = np.roll(H, -1, axis=0) - H
+    a = np.unwrap(np.arctan2(e[:, 1], e[:, 0])) - np.pi / 2  # outward normal of edge i
+    near = np.arange(-1, 2)
+
+    def support(d):
+        k = np.searchsorted(a, a[0] + np.mod(d - a[0], 2 * np.pi)) % h
+        P = H[(k[:, None] + near) % h]  # (T, 3, 2)
+        return np.max(P[..., 0] * np.cos(d)[:, None] + P[..., 1] * np.sin(d)[:, None], axis=1)
+
+    return support(-t) + support(np.pi - t), support(np.pi / 2 - t) + support(1.5 * np.pi - t)
 
 
 #: charts with at most this many vertices get their bounding rectangle from all vertex pairs at
