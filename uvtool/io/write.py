@@ -9,7 +9,7 @@ from .atomic import atomic_write
 
 
 #: lines formatted per `%` operation: one format string over a block of rows is about twice as
-#: fast as one per row (docs/benchmarks.md, "Writing")
+#: fast as one per row (docs/benchmarks.md, Scaling, session 8)
 _BLOCK = 1000
 
 
