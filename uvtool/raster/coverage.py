@@ -21,10 +21,10 @@ closer than the padding, the fraction of the atlas covered, points out of ``[0, 
 """
 
 import numpy as np
-from scipy import ndimage
 
 from .spans import CHUNK as _CHUNK
 from .spans import line_range, span_pixels, strip_range
+from .window import square_max, square_min
 
 
 #: triangles set up at once: the per-triangle scan setup (a few hundred bytes each) of a
@@ -337,8 +337,8 @@ def atlas_pixel_report(UV, FUV, chart, resolution, padding):
         hi = hi.reshape(R, R)
         lo = lo.reshape(R, R)
         if p > 0:
-            hi = ndimage.maximum_filter(hi, size=2 * p + 1, mode="constant", cval=-1)
-            lo = ndimage.minimum_filter(lo, size=2 * p + 1, mode="constant", cval=big)
+            hi = square_max(hi, 2 * p + 1, cval=-1)
+            lo = square_min(lo, 2 * p + 1, cval=big)
         overlapping = int(np.count_nonzero(covered & (hi > lo)))
         hi = lo = None  # freed before the centre bitmap
     used = np.zeros(len(UV), dtype=bool)  # (a mask: a sort of every corner costs more)

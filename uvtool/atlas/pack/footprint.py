@@ -35,11 +35,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 from scipy.spatial import ConvexHull, QhullError
 
 from ...errors import InputError
 from ...raster.coverage import sat_pixels
+from ...raster.window import window_max, window_min
 
 #: grow of the footprint's pixel test, in pixels: absorbs the rounding of the final transform
 _EPS = 1e-6
@@ -460,10 +460,10 @@ class Charts:
             # dilation by r: each footprint has r empty columns/rows on both sides, so the
             # windows never mix two charts
             size = 2 * r + 1
-            cbot = ndimage.minimum_filter1d(cbot, size, mode="constant", cval=BIG) - r
-            ctop = ndimage.maximum_filter1d(ctop, size, mode="constant", cval=-BIG) + r
-            rlft = ndimage.minimum_filter1d(rlft, size, mode="constant", cval=BIG) - r
-            rrgt = ndimage.maximum_filter1d(rrgt, size, mode="constant", cval=-BIG) + r
+            cbot = window_min(cbot, size, cval=BIG) - r
+            ctop = window_max(ctop, size, cval=-BIG) + r
+            rlft = window_min(rlft, size, cval=BIG) - r
+            rrgt = window_max(rrgt, size, cval=-BIG) + r
         return dims, np.stack([cbot, ctop], 1), np.stack([rlft, rrgt], 1), ncol, nrow
 
     def footprints(self, s, r, v=0, which=None, g=1):
