@@ -25,3 +25,14 @@ def test_windows_equal_ndimage_filters(size):
 def test_even_window_is_refused():
     with pytest.raises(ValueError):
         window_max(np.zeros(4), 4)
+
+
+def test_square_filters_over_blocks_of_rows_equal_ndimage(monkeypatch):
+    import uvtool.raster.window as W
+
+    monkeypatch.setattr(W, "BLOCK_ROWS", 4)  # many blocks, margins crossing them
+    rng = np.random.default_rng(1)
+    B = rng.integers(-50, 50, size=(23, 17)).astype(np.int32)
+    for size in (3, 5, 9, 11):
+        assert np.array_equal(square_max(B, size, cval=-99), ndimage.maximum_filter(B, size=size, mode="constant", cval=-99))
+        assert np.array_equal(square_min(B, size, cval=99), ndimage.minimum_filter(B, size=size, mode="constant", cval=99))

@@ -15,7 +15,6 @@ starts the flattening of its fine chart.
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components, dijkstra
-from scipy.spatial import cKDTree
 
 from ..geometry.measures import face_normals
 from .charts import local_mesh
@@ -197,6 +196,8 @@ class FaceLocator:
     def __init__(self, Vc, Fc, k):
         self.Fc = Fc
         self.k = min(k, len(Fc))
+        from scipy.spatial import cKDTree  # (only large pieces get here: its import is 0.2 s)
+
         self.tree = cKDTree(Vc[Fc].mean(axis=1))
         A = Vc[Fc[:, 0]]
         e1, e2 = Vc[Fc[:, 1]] - A, Vc[Fc[:, 2]] - A

@@ -8,7 +8,7 @@ left-running one at its end. Three passes, whatever ``size``; short windows take
 shifted passes instead (`DIRECT`). The same values as
 ``scipy.ndimage.maximum_filter1d(A, size, axis, mode="constant", cval=cval)`` (tested
 against it), without importing ``scipy.ndimage`` (0.15 s and its memory in every process).
-A square window is two passes, one per axis.
+A square window is two passes, one per axis, over blocks of rows (`BLOCK_ROWS`).
 """
 
 import numpy as np
@@ -31,12 +31,33 @@ def window_min(A, size, axis=-1, cval=0):
 
 def square_max(A, size, cval=0):
     """Maximum over centred ``size x size`` windows of a 2D array, `cval` outside."""
-    return window_max(window_max(A, size, 0, cval), size, 1, cval)
+    return _square(A, size, cval, window_max)
 
 
 def square_min(A, size, cval=0):
     """Minimum over centred ``size x size`` windows of a 2D array, `cval` outside."""
-    return window_min(window_min(A, size, 0, cval), size, 1, cval)
+    return _square(A, size, cval, window_min)
+
+
+#: rows of a square filter computed at once (with their margins): the temporaries stay a few MB
+BLOCK_ROWS = 256
+
+
+def _square(A, size, cval, window):
+    A = np.asarray(A)
+    r = int(size) // 2
+    out = np.empty_like(A)
+    n = A.shape[0]
+    for a in range(0, n, BLOCK_ROWS):
+        b = min(a + BLOCK_ROWS, n)
+        lo, hi = max(a - r, 0), min(b + r, n)
+        S = A[lo:hi]
+        if a - r < 0 or b + r > n:  # rows outside the array are `cval`
+            S = np.concatenate([np.full((lo - (a - r),) + A.shape[1:], cval, A.dtype), S,
+                                np.full(((b + r) - hi,) + A.shape[1:], cval, A.dtype)])
+        rows = window(window(S, size, 1, cval), size, 0, cval)
+        out[a:b] = rows[r:r + (b - a)]
+    return out
 
 
 def _window(A, size, axis, cval, op):

@@ -35,9 +35,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 
 from ...errors import InputError
+from ...geometry.hull import convex_hull_2d
 from ...raster.coverage import sat_pixels
 from ...raster.window import window_max, window_min
 
@@ -188,8 +188,8 @@ def _rect_angle(P, square=False):
         Angle ``t``: the points rotated by ``t`` (counter-clockwise) have that box.
     """
     try:
-        H = P[ConvexHull(P).vertices]
-    except (QhullError, ValueError):  # fewer than 3 points, or collinear / coincident ones
+        H = P[convex_hull_2d(P)]
+    except ValueError:  # fewer than 3 points, or collinear / coincident ones
         d = P - P[0]
         far = d[np.argmax((d * d).sum(1))] if len(P) else np.zeros(2)
         return -math.atan2(far[1], far[0]) if far.any() else 0.0
@@ -220,7 +220,7 @@ def _rect_angle(P, square=False):
 def _rotated_extents(H, t):
     """Widths and heights of the convex polygon H turned by each angle t.
 
-    H (h, 2) counter-clockwise (`ConvexHull` order); t (T,) radians. Each extent is two
+    H (h, 2) counter-clockwise (`uvtool.geometry.hull.convex_hull_2d`); t (T,) radians. Each extent is two
     support values, found by bisection over the hull's outward normal angles (increasing
     along a counter-clockwise hull): O((h + T) log h) instead of all h x T projections (a
     10,000-vertex disk chart: 0.02 s instead of 1.3 s). The bisected vertex and its two
