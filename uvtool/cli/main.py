@@ -44,6 +44,7 @@ def cli(ctx, verbose, quiet):
 
 def main(argv=None):
     """Console entry point: run the CLI, mapping every failure to one stderr line and an exit code."""
+    import os
     import signal
 
     from ..errors import UvtoolError
@@ -58,7 +59,11 @@ def main(argv=None):
     except Terminated as exc:  # outputs' temporaries and worker pools are gone by now
         what = "interrupted" if exc.signum == signal.SIGINT else "terminated"
         click.echo(f"uvtool: {what} ({signal.Signals(exc.signum).name})", err=True)
-        return _exit(exc.exit_code)
+        # nothing is left to clean up: skip the exit hooks, one of which (Python 3.11's process
+        # pool hook) can print "Exception ignored ... Bad file descriptor" after an aborted pool
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(exc.exit_code)
     except click.exceptions.Exit as exc:
         return _exit(exc.exit_code)
     except click.UsageError as exc:  # one line, like every other error
