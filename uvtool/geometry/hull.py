@@ -63,7 +63,6 @@ def _candidates(P):
     D = np.stack([P[:, 0], P[:, 0] + P[:, 1], P[:, 1], P[:, 1] - P[:, 0],
                   -P[:, 0], -P[:, 0] - P[:, 1], -P[:, 1], P[:, 0] - P[:, 1]], axis=1)
     E = P[np.argmax(D, axis=0)]  # counter-clockwise extremes: right, up-right, up, ...
-    keep = np.zeros(len(P), dtype=bool)
     inside = np.ones(len(P), dtype=bool)
     for a, b in zip(E, np.roll(E, -1, axis=0)):
         if np.array_equal(a, b):
@@ -72,5 +71,4 @@ def _candidates(P):
         cross = (b[0] - a[0]) * (P[:, 1] - a[1]) - (b[1] - a[1]) * (P[:, 0] - a[0])
         scale = abs(b[0] - a[0]) + abs(b[1] - a[1])
         inside &= cross > 1e-12 * scale * (np.abs(P).max() + 1.0)
-    keep = ~inside
-    return np.flatnonzero(keep)
+    return np.flatnonzero(~inside)

@@ -14,8 +14,13 @@ def cotangent_weights(V, F, with_doublearea=False):
     (m,), computed on the way.
     """
     dots, dbl = corner_dots(V, F)
-    inv = np.divide(1.0, dbl, out=np.zeros_like(dbl), where=dbl > 0)
-    return (dots * inv[:, None], dbl) if with_doublearea else dots * inv[:, None]
+    cot = cotangents(dots, dbl)
+    return (cot, dbl) if with_doublearea else cot
+
+
+def cotangents(dots, dbl):
+    """Corner cotangents (m, 3) from `corner_dots`' results; zero on degenerate faces."""
+    return dots * np.divide(1.0, dbl, out=np.zeros_like(dbl), where=dbl > 0)[:, None]
 
 
 def corner_dots(V, F):

@@ -16,7 +16,7 @@ complex system of LSCM (and cheaper to factor: benchmarks/scaling.py), solved th
 
 import numpy as np
 
-from ..operators.cotangent import corner_dots, triplets_from_weights
+from ..operators.cotangent import corner_dots, cotangents, triplets_from_weights
 from ..solvers import FixedSolver
 from ..topology import boundary_loops
 
@@ -66,7 +66,7 @@ def bff(V, F, info=None):
     loop = loops[0]
     dots, dbl = corner_dots(V, F)  # the corner angles and the cotangent weights from one pass
     theta = np.arctan2(dbl[:, None], dots)
-    cot = dots * np.divide(1.0, dbl, out=np.zeros_like(dbl), where=dbl > 0)[:, None]
+    cot = cotangents(dots, dbl)
     full = np.full(n, 2 * np.pi)
     full[loop] = np.pi
     curvature = full - np.bincount(F.ravel(), weights=theta.ravel(), minlength=n)

@@ -26,17 +26,7 @@ def face_adjacency(F, corners=False):
         With ``corners``: the corner of each face opposite the shared edge (the half-edge of
         `directed_edges` row ``k m + f``, which runs ``F[f, k+1] -> F[f, k+2]``).
     """
-    F = np.asarray(F, dtype=np.int64)
-    m = len(F)
-    H = directed_edges(F)
-    face = np.tile(np.arange(m, dtype=np.int64), 3)
-    corner = np.repeat(np.arange(3, dtype=np.int64), m)
-    keep = H[:, 0] != H[:, 1]
-    H, face, corner = H[keep], face[keep], corner[keep]
-    lo, hi = H.min(axis=1), H.max(axis=1)
-    n = int(F.max()) + 1 if m else 1
-    order = np.argsort(lo * n + hi, kind="stable")
-    key = (lo * n + hi)[order]
+    H, face, corner, order, key = sorted_half_edges(F)
     same = np.flatnonzero(key[1:] == key[:-1])
     a, b = order[same], order[same + 1]
     fa, fb = face[a], face[b]
@@ -45,6 +35,33 @@ def face_adjacency(F, corners=False):
     if corners:
         return fa[other], fb[other], consistent[other], corner[a][other], corner[b][other]
     return fa[other], fb[other], consistent[other]
+
+
+def sorted_half_edges(F):
+    """The half-edges between two different corners, and their order by undirected edge.
+
+    Returns
+    -------
+    H : (h, 2) int64
+        Half-edges (`directed_edges` order, repeated corners left out).
+    face, corner : (h,) int64
+        The face of each and its opposite corner (half-edge of row ``k m + f``: corner k).
+    order : (h,) int64
+        Stable order of H by undirected edge (face lists come in runs: timsort).
+    key : (h,) int64
+        The undirected edge key ``min * n + max`` of each half-edge, in that order.
+    """
+    F = np.asarray(F, dtype=np.int64)
+    m = len(F)
+    H = directed_edges(F)
+    face = np.tile(np.arange(m, dtype=np.int64), 3)
+    corner = np.repeat(np.arange(3, dtype=np.int64), m)
+    keep = H[:, 0] != H[:, 1]
+    H, face, corner = H[keep], face[keep], corner[keep]
+    n = int(F.max()) + 1 if m else 1
+    key = H.min(axis=1) * n + H.max(axis=1)
+    order = np.argsort(key, kind="stable")
+    return H, face, corner, order, key[order]
 
 
 def face_graph(m, fa, fb, weights=None):

@@ -4,7 +4,7 @@ import numpy as np
 
 from ..errors import TopologyError
 from .boundary import boundary_loops
-from .edges import directed_edges
+from .adjacency import sorted_half_edges
 from .orientation import orient_faces
 
 _ATLAS = "not a single disk (uvtool unwrap makes an atlas of it)"
@@ -80,20 +80,12 @@ def _edge_pairs(F):
     consistent : (p,) bool
         Whether the two run the edge in opposite directions (their windings agree).
     """
-    m = len(F)
-    H = directed_edges(F)
-    keep = H[:, 0] != H[:, 1]
-    he = np.flatnonzero(keep)
-    H = H[keep]
-    n = int(F.max()) + 1 if m else 1
-    key = np.minimum(H[:, 0], H[:, 1]) * n + np.maximum(H[:, 0], H[:, 1])
-    order = np.argsort(key, kind="stable")  # face lists come in runs: timsort (uvtool.sorting)
-    sk = key[order]
+    H, face, _, order, sk = sorted_half_edges(F)
     first = np.flatnonzero(np.r_[True, sk[1:] != sk[:-1]])
     counts = np.diff(np.r_[first, len(sk)])
     two = first[counts == 2]
     a, b = order[two], order[two + 1]
-    fa, fb = he[a] % m, he[b] % m  # half-edge k * m + f belongs to face f
+    fa, fb = face[a], face[b]
     consistent = H[a, 0] == H[b, 1]
     other = fa != fb
     return counts, fa[other], fb[other], consistent[other]
