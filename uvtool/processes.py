@@ -92,6 +92,24 @@ def die_with_parent(parent=None, ignore_interrupt=True):
     threading.Thread(target=_watch, args=(parent,), daemon=True, name="uvtool-parent-watch").start()
 
 
+def release_memory():
+    """Give the C heap's free pages back to the system (glibc's ``malloc_trim``); elsewhere nothing.
+
+    NumPy's temporaries below glibc's (adaptive) mmap threshold come from the heap, whose
+    freed pages stay resident: after a phase of many temporaries the process holds tens of
+    megabytes it no longer uses. That inflates the peak of the next phase and of every
+    worker forked from it (a fork inherits the resident pages). Costs about a millisecond.
+    """
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+
+        ctypes.CDLL(None).malloc_trim(0)
+    except (OSError, AttributeError):  # not glibc (musl has no malloc_trim)
+        pass
+
+
 def _raise_terminated(signum, frame):
     raise Terminated(signum)
 

@@ -318,3 +318,39 @@ def test_triangle_blocks_and_small_chunks_give_the_same_pixels(monkeypatch):
     monkeypatch.setattr(coverage, "TRIANGLE_BLOCK", 3)
     assert _triples(sat_pixels(X, 30, 1e-6, chunk=5)) == whole
     assert _triples(coverage._center_pixels(X, 30, chunk=5)) == centres
+
+
+@pytest.mark.parametrize("offset", [0, 40_000])
+def test_atlas_pixel_report_padding_against_a_per_pixel_reference(monkeypatch, offset):
+    """Overlapping pixels against the definition, chart by chart: a pixel covered by chart c
+    overlaps when a pixel of another chart is within Chebyshev distance `padding`. Chart ids
+    from 40,000 take the 32-bit label images (16-bit below); small chunks and row blocks
+    change nothing."""
+    import uvtool.raster.coverage as coverage
+    import uvtool.raster.window as window
+
+    rng = np.random.default_rng(11)
+    R, p = 48, 2
+    X = rng.uniform(-2, R + 2, (60, 1, 2)) + rng.normal(0, 3, (60, 3, 2))  # small, some past the border
+    P = X.reshape(-1, 2) / R
+    F = np.arange(len(P)).reshape(-1, 3)
+    chart = rng.integers(0, 5, len(F)) + offset
+    pix, face = conservative_pixels(P, F, R, return_faces=True)
+    covered = {}
+    for q, c in zip(pix.tolist(), chart[face].tolist()):
+        covered.setdefault(q, set()).add(c)
+    want = 0
+    for q, cs in covered.items():
+        j, i = divmod(q, R)
+        near = set()
+        for dj in range(-p, p + 1):
+            for di in range(-p, p + 1):
+                if 0 <= i + di < R and 0 <= j + dj < R:
+                    near |= covered.get((j + dj) * R + i + di, set())
+        want += len(near) > 1
+    assert want > 0
+    got = atlas_pixel_report(P, F, chart, R, p)
+    assert got["overlapping_pixels"] == want and got["covered_pixels"] == len(covered)
+    monkeypatch.setattr(coverage, "REPORT_CHUNK", 7)
+    monkeypatch.setattr(window, "BLOCK_ROWS", 5)
+    assert atlas_pixel_report(P, F, chart, R, p) == got

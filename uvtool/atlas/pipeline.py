@@ -20,7 +20,7 @@ import numpy as np
 
 from ..geometry.measures import signed_doublearea_2d
 from ..param import get_method
-from ..processes import die_with_parent
+from ..processes import die_with_parent, release_memory
 from . import coarse as _coarse
 from .charts import disk_faces, flatten_chart, local_mesh, triangle_charts
 from .coarse import COARSE_ABOVE, coarse_parts, interpolate_map, simplify
@@ -520,6 +520,7 @@ class _Pool:
             except ValueError:  # no fork on this platform: stay serial
                 self.workers = 1
                 return None
+            release_memory()  # a forked worker starts with the parent's resident pages
             # workers die with this process (even by SIGKILL) and leave Ctrl-C to it
             self.ex = ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=die_with_parent,
                                           initargs=(os.getpid(),))
@@ -611,6 +612,7 @@ def build_atlas(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, r
     from .pack import ChartArrays, pack_chart_arrays
 
     seg = segment(V, F, method, max_stretch, max_charts, flatten_options, progress)
+    release_memory()  # the segmentation's temporaries: not resident through packing and metrics
     if clock is not None:
         clock.lap("segment")
     cs = seg.charts

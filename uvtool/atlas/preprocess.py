@@ -101,37 +101,25 @@ def manifold_pieces(V, F):
         return Pieces(F=np.zeros((0, 3), dtype=np.int64), vertex=np.zeros(0, dtype=np.int64), glued=z,
                       glued_edge=z, labels=np.zeros(0, dtype=np.int64), reoriented=np.zeros(0, dtype=bool),
                       nonmanifold_edges=0, split_vertices=0)
-    H = directed_edges(F)  # half-edge k*m + f runs from corner (f, k+1) to (f, k+2)
-    # the half-edges of each undirected edge, edges numbered in key order (as `unique_edges`):
-    # one stable sort of the edge keys serves both the numbering and the grouping
-    Hs = np.sort(H, axis=1)
-    key = Hs[:, 0] * (int(F.max()) + 1) + Hs[:, 1]
-    order = np.argsort(key, kind="stable")
-    ks = key[order]
-    es = np.cumsum(np.r_[True, ks[1:] != ks[:-1]]) - 1  # edge id of each sorted half-edge
-    counts = np.bincount(es)
-    two = counts[es] == 2
-    first = two & np.r_[True, es[1:] != es[:-1]]
-    h1 = order[first]
-    h2 = order[np.flatnonzero(first) + 1]
+    h1, h2, nonmanifold = _glued_half_edges(F)
     f1, k1 = h1 % m, h1 // m
     f2, k2 = h2 % m, h2 // m
+    del h1, h2
+    # half-edge k of face f runs from corner (f, k+1) to corner (f, k+2)
     c1s, c1t = 3 * f1 + (k1 + 1) % 3, 3 * f1 + (k1 + 2) % 3
-    c2s, c2t = 3 * f2 + (k2 + 1) % 3, 3 * f2 + (k2 + 2) % 3
-    same_dir = H[h1, 0] == H[h2, 0]  # inconsistent winding across this edge
-    a = np.r_[c1s, c1t]
-    b = np.r_[np.where(same_dir, c2s, c2t), np.where(same_dir, c2t, c2s)]
-    nc = 3 * m
-    G = sp.coo_matrix((np.ones(len(a)), (a, b)), shape=(nc, nc))
-    _, comp = connected_components(G, directed=False)
+    same_dir = F[f1, (k1 + 1) % 3] == F[f2, (k2 + 1) % 3]  # inconsistent winding across this edge
+    comp = _corner_components(m, c1s, c1t, np.where(same_dir, 3 * f2 + (k2 + 1) % 3, 3 * f2 + (k2 + 2) % 3),
+                              np.where(same_dir, 3 * f2 + (k2 + 2) % 3, 3 * f2 + (k2 + 1) % 3))
+    del k1, k2
     # number split vertices by (input vertex, first corner): deterministic, input order
     corner_vertex = F.ravel()
-    key = np.lexsort((np.arange(nc), corner_vertex))
-    seen_order = comp[key]
+    seen_order = comp[np.argsort(corner_vertex, kind="stable")]
     first_seen = np.empty(comp.max() + 1, dtype=np.int64)
     first_seen[np.argsort(first_index(seen_order), kind="stable")] = np.arange(len(first_seen))
+    del seen_order
     Fm = first_seen[comp].reshape(m, 3)
-    vertex = np.empty(len(first_seen), dtype=np.int64)
+    del comp, first_seen
+    vertex = np.empty(int(Fm.max()) + 1, dtype=np.int64)
     vertex[Fm.ravel()] = corner_vertex
     split_vertices = int(len(vertex) - np.count_nonzero(np.bincount(corner_vertex)))
 
@@ -139,6 +127,7 @@ def manifold_pieces(V, F):
     edge_a = Fm.ravel()[c1s]
     edge_b = Fm.ravel()[c1t]
     glued_edge = np.stack([edge_a, edge_b], axis=1)
+    del c1s, c1t, edge_a, edge_b
     D = sp.coo_matrix((np.ones(len(f1)), (f1, f2)), shape=(m, m))
     _, labels = connected_components(D, directed=False)
     firstf = first_index(labels)
@@ -150,8 +139,48 @@ def manifold_pieces(V, F):
     Fo = Fm.copy()
     Fo[flip] = Fo[flip][:, [0, 2, 1]]
     return Pieces(F=Fo, vertex=vertex, glued=glued, glued_edge=glued_edge, labels=labels,
-                  reoriented=flip, nonmanifold_edges=int(np.sum(counts > 2)),
+                  reoriented=flip, nonmanifold_edges=nonmanifold,
                   split_vertices=split_vertices)
+
+
+def _glued_half_edges(F):
+    """The half-edge pairs of the edges with exactly two faces, and the number of edges with more.
+
+    Half-edge ``k*m + f`` is edge k of face f (`directed_edges`); pairs come in the
+    order of their edge's key (as `unique_edges` numbers edges), the lower
+    half-edge first. (A function of its own so that its temporaries, about 40
+    bytes a half-edge, are gone before the corners are grouped.)
+
+    Returns
+    -------
+    h1, h2 : (g,) int64
+    nonmanifold : int
+    """
+    H = directed_edges(F)
+    key = np.minimum(H[:, 0], H[:, 1]) * (int(F.max()) + 1) + np.maximum(H[:, 0], H[:, 1])
+    del H
+    order = np.argsort(key, kind="stable")
+    ks = key[order]
+    del key
+    starts = np.flatnonzero(np.r_[True, ks[1:] != ks[:-1]])
+    del ks
+    counts = np.diff(np.r_[starts, len(order)])
+    two = starts[counts == 2]
+    return order[two], order[two + 1], int(np.count_nonzero(counts > 2))
+
+
+def _corner_components(m, a1, a2, b1, b2):
+    """Connected components of the 3m face corners glued pairwise (a1-b1, a2-b2): (3m,) int32."""
+    nc = 3 * m
+    n = len(a1)
+    idx = np.int32 if nc < 2**31 else np.int64  # (csgraph works on 32-bit indices anyway)
+    row = np.empty(2 * n, dtype=idx)
+    col = np.empty(2 * n, dtype=idx)
+    row[:n], row[n:], col[:n], col[n:] = a1, a2, b1, b2
+    G = sp.coo_matrix((np.ones(2 * n), (row, col)), shape=(nc, nc))
+    del row, col
+    G = G.tocsr()
+    return connected_components(G, directed=False)[1]
 
 
 def first_index(labels):

@@ -16,6 +16,7 @@ from ..io.image import check_image_path
 from ..metrics.atlas import atlas_measures
 from ..param import METHODS
 from ..param.fit import fit_unit_square, orient_positive
+from ..processes import release_memory
 from ..topology import check_disk
 from ..topology.repair import CleanMesh, clean_mesh, normalize_positions, restore_faces
 from .outputs import keeps_asset, write_mesh_output
@@ -253,6 +254,7 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
         repairs.append({"repair": "reoriented_faces", "count": int(len(ids)), "first_ids": ids[:10].tolist(),
                         "detail": "faces whose winding disagreed with their neighbours"})
     F_all, UV, FUV = restore_faces(len(mesh.V), mesh.F, laid_out, lay.F, lay.UV, lay.FUV, per_vertex=lay.per_vertex)
+    release_memory()  # the layout's freed temporaries, before the metrics' and the writer's peaks
     metrics, pixel, labels = atlas_measures(mesh.V, F_all, UV, FUV, resolution, padding)
     clock.lap("metrics")
     guarantees = {"flipped": metrics["flipped"], "mirrored_charts": metrics["mirrored_charts"],

@@ -23,13 +23,17 @@ closer than the padding, the fraction of the atlas covered, points out of ``[0, 
 import numpy as np
 
 from .spans import CHUNK as _CHUNK
+from .spans import ROWS
 from .spans import line_range, span_pixels, strip_range
-from .window import square_max, square_min
+from .window import square_blocks
 
 
 #: triangles set up at once: the per-triangle scan setup (a few hundred bytes each) of a
 #: million boundary pieces or sliver triangles would otherwise take gigabytes
 TRIANGLE_BLOCK = 1 << 16
+#: (face, pixel) pairs per chunk in `atlas_pixel_report`: its temporaries are then about
+#: 20 MB (at 1 << 19, 60 MB) for no measurable time (tens of chunks at 2048 x 2048)
+REPORT_CHUNK = 1 << 17
 
 
 def _min3(A):
@@ -117,7 +121,12 @@ def _sat_block(X, R, eps, chunk):
     def section(S, j):
         return strip_range(S, j - eps, j + 1.0 + eps)
 
-    yield from span_pixels(X, i0, i1, j0, j1, section, (-1.0 - eps, eps), test, chunk)
+    yield from span_pixels(X, i0, i1, j0, j1, section, (-1.0 - eps, eps), test, chunk, _rows(chunk))
+
+
+def _rows(chunk):
+    """Triangle rows cut at once for chunks of `chunk` pixels (`ROWS` at the default `CHUNK`)."""
+    return max(ROWS * chunk // _CHUNK, 1024)
 
 
 def _corners(P, F, resolution):
@@ -163,7 +172,7 @@ def conservative_pixels(P, F, resolution, return_faces=False):
     return _pixels_out(pixel_chunks(P, F, R), R, return_faces)
 
 
-def pixel_chunks(P, F, resolution, rule="conservative"):
+def pixel_chunks(P, F, resolution, rule="conservative", chunk=_CHUNK):
     """The (face, pixel) pairs of `conservative_pixels` or `center_coverage`, chunk by chunk.
 
     For folding the pairs into per-pixel images without holding them all (a fan of
@@ -175,6 +184,8 @@ def pixel_chunks(P, F, resolution, rule="conservative"):
     F : (m, 3) int64
     resolution : int
     rule : {"conservative", "center"}
+    chunk : int
+        About how many pairs each chunk holds.
 
     Yields
     ------
@@ -184,7 +195,7 @@ def pixel_chunks(P, F, resolution, rule="conservative"):
     """
     R = int(resolution)
     X = _corners(P, F, R)
-    chunks = sat_pixels(X, R) if rule == "conservative" else _center_pixels(X, R)
+    chunks = sat_pixels(X, R, chunk=chunk) if rule == "conservative" else _center_pixels(X, R, chunk)
     for t, i, j in chunks:
         yield t, j * R + i
 
@@ -274,7 +285,7 @@ def _center_block(X, R, chunk):
     def section(S, j):
         return line_range(S, j + 0.5)
 
-    yield from span_pixels(X, i0, i1, j0, j1, section, (-0.5, -0.5), test, chunk)
+    yield from span_pixels(X, i0, i1, j0, j1, section, (-0.5, -0.5), test, chunk, _rows(chunk))
 
 
 def atlas_pixel_report(UV, FUV, chart, resolution, padding):
@@ -316,17 +327,19 @@ def atlas_pixel_report(UV, FUV, chart, resolution, padding):
     p = int(padding)
     FUV = np.asarray(FUV, dtype=np.int64).reshape(-1, 3)
     chart = np.asarray(chart, dtype=np.int64).reshape(-1)
-    lab = chart.astype(np.int32)
+    # the narrowest signed type that holds every id and the two backgrounds (-1, its maximum):
+    # the two label images are the report's largest arrays (2 x 8 MB at 2048 instead of 2 x 16)
+    lab = chart.astype(np.int16 if len(chart) == 0 or int(chart.max()) < np.iinfo(np.int16).max else np.int32)
     # one chart alone never overlaps (its two label images agree on every window), so only
     # the covered pixels are needed; the (pixel, face) pairs are folded in chunk by chunk,
     # never held (a fan of slivers has many per pixel)
     several = bool(len(lab)) and bool((lab != lab[0]).any())
-    big = np.iinfo(np.int32).max  # exact as the filters' float cval
+    big = np.iinfo(lab.dtype).max
     covered = np.zeros(R * R, dtype=bool)
     if several:
-        hi = np.full(R * R, -1, dtype=np.int32)
-        lo = np.full(R * R, big, dtype=np.int32)
-    for t, pix in pixel_chunks(UV, FUV, R):
+        hi = np.full(R * R, -1, dtype=lab.dtype)
+        lo = np.full(R * R, big, dtype=lab.dtype)
+    for t, pix in pixel_chunks(UV, FUV, R, chunk=REPORT_CHUNK):
         covered[pix] = True
         if several:
             np.maximum.at(hi, pix, lab[t])
@@ -336,16 +349,16 @@ def atlas_pixel_report(UV, FUV, chart, resolution, padding):
     if several:
         hi = hi.reshape(R, R)
         lo = lo.reshape(R, R)
-        if p > 0:
-            hi = square_max(hi, 2 * p + 1, cval=-1)
-            lo = square_min(lo, 2 * p + 1, cval=big)
-        overlapping = int(np.count_nonzero(covered & (hi > lo)))
+        # the two filtered images row block by row block, folded into the count at once
+        size = 2 * p + 1
+        for (a, b, H), (_, _, L) in zip(square_blocks(hi, size, -1, "max"), square_blocks(lo, size, big, "min")):
+            overlapping += int(np.count_nonzero(covered[a:b] & (H > L)))
         hi = lo = None  # freed before the centre bitmap
     used = np.zeros(len(UV), dtype=bool)  # (a mask: a sort of every corner costs more)
     used[FUV.ravel()] = True
     Q = np.asarray(UV, dtype=np.float64)[used]
     oob = int(np.count_nonzero(((Q < -1e-9) | (Q > 1 + 1e-9)).any(axis=1)))
-    util = np.count_nonzero(_bitmap(pixel_chunks(UV, FUV, R, "center"), R)) / float(R * R)
+    util = np.count_nonzero(_bitmap(pixel_chunks(UV, FUV, R, "center", chunk=REPORT_CHUNK), R)) / float(R * R)
     return {
         "overlapping_pixels": overlapping,
         "utilization": util,

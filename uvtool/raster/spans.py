@@ -20,7 +20,8 @@ import numpy as np
 
 #: pixels emitted at once: a block holds fewer than 2 CHUNK (triangle, column, row) triples of
 #: int64 and their temporaries, about 70 MB (1 << 21 took 80 MB more on a 100-face fan at 2048
-#: for no measurable speed: docs/benchmarks.md, Scaling)
+#: for no measurable speed: docs/benchmarks.md, Scaling); the atlas pixel report uses a quarter
+#: of it (`uvtool.raster.coverage.REPORT_CHUNK`)
 CHUNK = 1 << 19
 #: rows cut at once (a few tens of float64 temporaries each)
 ROWS = 1 << 16

@@ -43,10 +43,21 @@ def square_min(A, size, cval=0):
 BLOCK_ROWS = 256
 
 
-def _square(A, size, cval, window):
+def square_blocks(A, size, cval=0, kind="max"):
+    """`square_max` (or, `kind` "min", `square_min`) of a 2D array, one block of rows at a time.
+
+    For folding the filtered image into a count without holding it whole.
+
+    Yields
+    ------
+    a, b : int
+        The block's rows ``a:b`` (`BLOCK_ROWS` at a time, in order).
+    rows : (b - a, A.shape[1]) array
+        The filtered values of those rows.
+    """
     A = np.asarray(A)
+    window = {"max": window_max, "min": window_min}[kind]
     r = int(size) // 2
-    out = np.empty_like(A)
     n = A.shape[0]
     for a in range(0, n, BLOCK_ROWS):
         b = min(a + BLOCK_ROWS, n)
@@ -55,8 +66,13 @@ def _square(A, size, cval, window):
         if a - r < 0 or b + r > n:  # rows outside the array are `cval`
             S = np.concatenate([np.full((lo - (a - r),) + A.shape[1:], cval, A.dtype), S,
                                 np.full(((b + r) - hi,) + A.shape[1:], cval, A.dtype)])
-        rows = window(window(S, size, 1, cval), size, 0, cval)
-        out[a:b] = rows[r:r + (b - a)]
+        yield a, b, window(window(S, size, 1, cval), size, 0, cval)[r:r + (b - a)]
+
+
+def _square(A, size, cval, window):
+    out = np.empty_like(np.asarray(A))
+    for a, b, rows in square_blocks(A, size, cval, "max" if window is window_max else "min"):
+        out[a:b] = rows
     return out
 
 
