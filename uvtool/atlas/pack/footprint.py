@@ -450,7 +450,7 @@ class Charts:
         ctop = np.full(ncol[-1], -BIG)
         rlft = np.full(nrow[-1], BIG)
         rrgt = np.full(nrow[-1], -BIG)
-        for t, i, j in sat_pixels(X, None, eps=_EPS):
+        for t, i, j in sat_pixels(X, None, eps=_EPS, chunk=_CHUNK):
             c = owner[t]
             np.minimum.at(cbot, ncol[c] + i, j)
             np.maximum.at(ctop, ncol[c] + i, j)
@@ -507,7 +507,7 @@ class Charts:
         base = np.r_[0, np.cumsum(np.where(sel, (H + 2) * st, 0))]
         canvas = np.zeros(int(base[-1]), dtype=bool)
         X, owner, A, B, seg_chart = self._pieces(q, sel)
-        for t, i, j in sat_pixels(X, None, eps=_EPS):
+        for t, i, j in sat_pixels(X, None, eps=_EPS, chunk=_CHUNK):
             c = owner[t]
             canvas[base[c] + (j + 1) * st[c] + i] = True
         # winding number at cell centres, by the signed crossings of the centre rows: each
@@ -516,7 +516,7 @@ class Charts:
         j0 = np.ceil(lo - 0.5).astype(np.int64)  # rows with lo <= j + 0.5 < hi
         cnt = np.maximum(np.ceil(hi - 0.5).astype(np.int64) - j0, 0)
         if cnt.sum():
-            delta = np.zeros(len(canvas), dtype=np.int32)
+            delta = np.zeros(len(canvas), dtype=np.int16)  # (winding numbers of closed chains: small)
             # segments in blocks of about _CROSSINGS row crossings (long edges cross many rows)
             ends = np.searchsorted(np.cumsum(cnt), np.arange(_CROSSINGS, int(cnt.sum()) + _CROSSINGS, _CROSSINGS))
             s0 = 0
@@ -533,8 +533,8 @@ class Charts:
                 c = seg_chart[sid]
                 i0 = np.clip(np.floor(xc + 0.5), 0, W[c]).astype(np.int64)  # first centre right of it
                 np.add.at(delta, base[c] + (jj + 1) * st[c] + i0,
-                          np.where(bb[:, 1] > a[:, 1], -1, 1).astype(np.int32))
-            canvas |= np.cumsum(delta, dtype=np.int32) != 0
+                          np.where(bb[:, 1] > a[:, 1], -1, 1).astype(np.int16))
+            canvas |= np.cumsum(delta, dtype=np.int16, out=delta) != 0
         d = -(-r // g)
         runs = {}
         for c in np.flatnonzero(sel):
@@ -547,8 +547,11 @@ class Charts:
         return dims, runs
 
 
+#: (triangle, pixel) triples rasterized at once: a quarter of `uvtool.raster.spans.CHUNK`
+#: (temporaries of about 20 MB instead of 70 at every scale trial, for no measurable time)
+_CHUNK = 1 << 17
 #: row crossings of boundary segments handled at once by the winding count of `footprints`
-_CROSSINGS = 1 << 20
+_CROSSINGS = 1 << 18
 
 
 def _dilate(Bm, d):
