@@ -195,3 +195,36 @@ def twist_bar(V, s, angle, length=1.0):
     psi = angle * s / length
     y, z = V[:, 1], V[:, 2]
     return np.c_[V[:, 0], y * np.cos(psi) - z * np.sin(psi), y * np.sin(psi) + z * np.cos(psi)]
+
+
+def closed_cylinder(n=32, radius=1.0, height=2.0):
+    """A closed cylinder: `n` side quads (two triangles each) and two fan caps; Blender's default
+    cylinder at ``n=32, radius=1, height=2``. Every cap edge is a 90-degree crease.
+
+    Returns (V (2n + 2, 3), F (4n, 3)), outward.
+    """
+    a = 2 * np.pi * np.arange(n) / n
+    ring = np.c_[radius * np.cos(a), radius * np.sin(a)]
+    V = np.r_[np.c_[ring, np.zeros(n)], np.c_[ring, np.full(n, height)], [[0, 0, 0], [0, 0, height]]]
+    i = np.arange(n)
+    j = (i + 1) % n
+    c0, c1 = 2 * n, 2 * n + 1
+    side = np.c_[i, j, n + j, i, n + j, n + i].reshape(-1, 3)
+    caps = np.r_[np.c_[np.full(n, c0), j, i], np.c_[np.full(n, c1), n + i, n + j]]
+    return V.astype(np.float64), np.r_[side, caps].astype(np.int64)
+
+
+def box(size=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0)):
+    """An axis-aligned box of 6 quads (two triangles each), outward: (V (8, 3), F (12, 3))."""
+    sx, sy, sz = size
+    V = np.array([[x, y, z] for z in (0, sz) for y in (0, sy) for x in (0, sx)], dtype=np.float64) + origin
+    Q = np.array([[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]])
+    return V, np.r_[Q[:, [0, 1, 2]], Q[:, [0, 2, 3]]].astype(np.int64)
+
+
+def box_with_cylinder(n=24):
+    """A box with a cylinder standing on its top (two closed parts touching, as CAD exports
+    them): (V, F)."""
+    Vb, Fb = box((2.0, 2.0, 1.0), (-1.0, -1.0, -1.0))
+    Vc, Fc = closed_cylinder(n, 0.6, 1.5)
+    return np.r_[Vb, Vc], np.r_[Fb, Fc + len(Vb)]

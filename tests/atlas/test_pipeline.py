@@ -9,7 +9,8 @@ from uvtool.atlas.pipeline import build_atlas, segment
 from uvtool.geometry.measures import doublearea, signed_doublearea_2d
 from uvtool.metrics.atlas import atlas_metrics
 from uvtool.raster.coverage import atlas_pixel_report
-from uvtool.synthetic import cylinder_patch, moebius, torus
+from uvtool.atlas.segment import hard_pairs, quad_partners
+from uvtool.synthetic import box, box_with_cylinder, closed_cylinder, cylinder_patch, moebius, torus
 
 
 @pytest.mark.parametrize("make", [lambda: icosphere(3), lambda: torus(), lambda: moebius(),
@@ -332,3 +333,23 @@ def test_a_tree_piece_whose_unfolding_overlaps_goes_to_the_general_path():
     assert np.array_equal(seen, np.arange(k))
     for c in seg.charts:
         assert np.all(signed_doublearea_2d(c.UV, c.F) > 0)
+
+
+@pytest.mark.parametrize("make, charts", [(lambda: closed_cylinder(32), 4), (lambda: box((1, 2, 0.5)), 6),
+                                          (lambda: closed_cylinder(8), 4), (box_with_cylinder, 10)])
+def test_hard_edges_are_seams_and_charts_are_cut_there(make, charts):
+    """Caps as disks, the side as two strips of whole quads, a box as its 6 sides: every edge
+    above the hard angle lies between two charts, every chart is exact (developable)."""
+    V, F = make()
+    at = build_atlas(V, F)
+    assert at.chart.max() + 1 == charts
+    P = at.segmentation.pieces
+    hard = hard_pairs(V[P.vertex], P.F, P.glued)
+    assert hard.any() and np.all(at.chart[P.glued[hard, 0]] != at.chart[P.glued[hard, 1]])
+    assert np.all(at.segmentation.charts.stretch < 1 + 1e-6)
+    # the strips keep their quads: both triangles of a side quad in one chart
+    quads = quad_partners(V[P.vertex], P.F, P.glued, P.glued_edge)
+    q = np.flatnonzero(quads >= 0)
+    assert np.all(at.chart[q] == at.chart[quads[q]])
+    rep = atlas_pixel_report(at.UV, at.FUV, at.chart, 2048, 4)
+    assert rep["overlapping_pixels"] == 0

@@ -4,7 +4,8 @@ import numpy as np
 from conftest import grid
 
 from uvtool.atlas.preprocess import manifold_pieces
-from uvtool.atlas.segment import bisect, dual_graph
+from uvtool.atlas.segment import bisect, dual_graph, feature_regions, hard_pairs, quad_partners
+from uvtool.synthetic import closed_cylinder
 from uvtool.topology import connected_components
 
 
@@ -17,3 +18,71 @@ def test_bisect_gives_two_connected_halves():
     for half in (a, b):
         assert connected_components(F[half])[0] == 1
     assert 0.3 < len(a) / len(F) < 0.7
+
+
+def _pieces(V, F):
+    P = manifold_pieces(V, F)
+    Vp = V[P.vertex]
+    return P, Vp, dual_graph(Vp, P.F, P.glued)
+
+
+def test_hard_edges_of_a_closed_cylinder_cut_caps_and_side():
+    V, F = closed_cylinder(32)
+    P, Vp, W = _pieces(V, F)
+    hard = hard_pairs(Vp, P.F, P.glued)
+    # the 64 rim edges (90 degrees) and none of the side's 11.25 degrees
+    assert hard.sum() == 64
+    assert hard_pairs(Vp, P.F, P.glued, hard_angle=10.0).sum() == 64 + 32
+    assert hard_pairs(Vp, P.F, P.glued, hard_angle=180.0).sum() == 0
+    regions = feature_regions(W, P.glued, hard, [np.arange(len(F))])[0]
+    assert sorted(len(r) for r in regions) == [32, 32, 64]
+    side = next(r for r in regions if len(r) == 64)
+    assert np.array_equal(side, np.arange(64))  # the side quads come first in closed_cylinder
+
+
+def test_groups_are_hard():
+    V, F = grid(6, 6)
+    P, Vp, W = _pieces(V, F)
+    groups = (V[F].mean(axis=1)[:, 0] > 2.5).astype(int)
+    hard = hard_pairs(Vp, P.F, P.glued, groups=groups)
+    assert hard.any() and np.all(hard == (groups[P.glued[:, 0]] != groups[P.glued[:, 1]]))
+    regions = feature_regions(W, P.glued, hard, [np.arange(len(F))])[0]
+    assert sorted(map(len, regions)) == sorted(np.bincount(groups).tolist())
+
+
+def test_a_crease_that_fades_out_still_lies_between_two_regions():
+    """A sheet folded along x = 5 for y < 4 only: the fold's edges have no closed loop, so the
+    soft regions are one; the region is cut until no hard pair is inside a region."""
+    V, F = grid(11, 9)
+    x, y = V[:, 0], V[:, 1]
+    V = V.copy()
+    V[:, 2] = 2.5 * np.abs(x - 5) * np.clip((4 - y) / 4, 0, 1)
+    P, Vp, W = _pieces(V, F)
+    hard = hard_pairs(Vp, P.F, P.glued, hard_angle=30.0)
+    assert hard.any()
+    regions = feature_regions(W, P.glued, hard, [np.arange(len(F))])[0]
+    assert len(regions) >= 2
+    label = np.empty(len(F), dtype=int)
+    for k, r in enumerate(regions):
+        label[r] = k
+        assert connected_components(F[r])[0] == 1
+    assert np.all(label[P.glued[hard, 0]] != label[P.glued[hard, 1]])
+    assert np.array_equal(np.sort(np.concatenate(regions)), np.arange(len(F)))
+
+
+def test_bisect_keeps_planar_quads_whole():
+    """A band of 32 planar quads (a cylinder's side): Voronoi halves cut a quad's diagonal;
+    with the quad partners each quad goes whole to one half, and the halves stay connected."""
+    V, F = closed_cylinder(32)
+    P, Vp, W = _pieces(V, F)
+    partner = quad_partners(Vp, P.F, P.glued, P.glued_edge)
+    assert np.array_equal(partner[:64], np.arange(64) ^ 1)  # side faces 2q, 2q + 1 form quad q
+    assert np.all(partner[64:] == -1)  # the caps' equal spokes are no diagonals
+    side = np.arange(64)
+    plain = bisect(W, side)
+    whole = bisect(W, side, partner=partner)
+    split = lambda halves: sum(np.isin(halves[0], q).sum() == 1 for q in side.reshape(-1, 2))
+    assert split(plain) > 0  # (else this band does not test the snapping)
+    assert split(whole) == 0
+    for half in whole:
+        assert connected_components(F[half])[0] == 1

@@ -39,17 +39,40 @@ def grid_asset(path, n=3):
 
 def box_asset(path, variant=0):
     """A closed box of 6 quads (shared corners), every corner with a normal; two numberings of
-    its corners (an atlas cuts them differently)."""
+    its corners (an atlas cuts them differently); variant 2: a box of 3 x 3 quads a side with
+    its corners moved off the box (bent quads)."""
     if variant == 0:
         P = [(x, y, z) for x in (0, 1) for y in (0, 1) for z in (0, 1)]
         quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
-    else:
+    elif variant == 1:
         P = [(0, 0, 0), (0, 1, 0), (0, 1, 1), (0, 0, 1), (1, 0, 0), (1, 1, 0), (1, 1, 1), (1, 0, 1)]
         quads = [(3, 2, 1, 0), (4, 5, 6, 7), (4, 7, 3, 0), (1, 2, 6, 5), (1, 5, 4, 0), (3, 7, 6, 2)]
-    lines = ["# box", "o box"] + [f"v {x} {y} {z}" for x, y, z in P] + [f"vn {k} 0 0" for k in range(6)]
+    else:
+        P, quads = _bent_box(3, 0.15)
+    lines = ["# box", "o box"] + [f"v {x} {y} {z}" for x, y, z in P] + [f"vn {k} 0 0" for k in range(len(quads))]
     lines += ["usemtl m"] + ["f " + " ".join(f"{a + 1}//{q + 1}" for a in quad) for q, quad in enumerate(quads)]
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+def _bent_box(n, jitter):
+    """The unit cube's sides in n x n quads (outward), corners moved by up to `jitter` / n."""
+    pts, index, quads = [], {}, []
+    for axis in range(3):
+        for side in (0, n):
+            for i in range(n):
+                for j in range(n):
+                    corner = []
+                    for di, dj in ((0, 0), (1, 0), (1, 1), (0, 1)):
+                        p = [0, 0, 0]
+                        p[axis], p[(axis + 1) % 3], p[(axis + 2) % 3] = side, i + di, j + dj
+                        corner.append(index.setdefault(tuple(p), len(index)))
+                        if len(index) > len(pts):
+                            pts.append(p)
+                    quads.append(tuple(corner if side else corner[::-1]))
+    k = np.arange(len(pts))
+    P = np.array(pts, float) / n + jitter * np.c_[np.sin(3.1 * k), np.cos(1.7 * k), np.sin(0.9 * k + 1)] / n
+    return [tuple(p) for p in P.round(6).tolist()], quads
 
 
 def parse(path):
@@ -124,26 +147,30 @@ def test_unwrap_keeps_the_asset_and_every_polygon_of_one_chart(tmp_path, capfd):
 
 
 def test_unwrap_splits_only_the_quads_a_seam_crosses(tmp_path, capfd):
+    """A box cut at its hard edges keeps every quad; without them (--hard-angle 180) its bent
+    quads are cut where the bisection runs."""
     total = 0
-    for variant in (0, 1):
+    for variant, hard in ((0, []), (1, []), (2, ["--hard-angle", "180"])):
         src = box_asset(tmp_path / f"box{variant}.obj", variant)
         out, ply, rep = tmp_path / "out.obj", tmp_path / "out.ply", tmp_path / "r.json"
-        assert run(capfd, "unwrap", src, "-o", out, "--report", rep)[0] == 0
-        assert run(capfd, "unwrap", src, "-o", ply)[0] == 0
+        assert run(capfd, "unwrap", src, "-o", out, "--report", rep, *hard)[0] == 0
+        assert run(capfd, "unwrap", src, "-o", ply, *hard)[0] == 0
         # a quad (a, b, c, d) is the triangles (a, b, c), (a, c, d): a seam crosses it where the
         # two give a or c different UVs
         F, C = corner_uvs(ply)
-        assert len(F) == 12
-        crossed = [q for q in range(6) if not (np.allclose(C[2 * q, 0], C[2 * q + 1, 0])
+        nq = len(F) // 2
+        assert len(F) == 2 * nq == 2 * sum(1 for s in parse(src)[4] if not isinstance(s, str))
+        crossed = [q for q in range(nq) if not (np.allclose(C[2 * q, 0], C[2 * q + 1, 0])
                                                and np.allclose(C[2 * q, 2], C[2 * q + 1, 1]))]
         *_, skel0 = parse(src)
         *_, faces1, skel1 = parse(out)
         first = next(i for i, s in enumerate(skel0) if not isinstance(s, str))  # after # box, o, usemtl
         assert [i - first for i in match_polygons(skel0, skel1[2:])] == crossed
-        assert len(faces1) == 6 + len(crossed)
+        assert len(faces1) == nq + len(crossed)
         notes = json.loads(rep.read_text())["notes"]
         assert (f"{len(crossed)} polygons split into triangles at seams" in notes) == bool(crossed)
         total += len(crossed)
+        assert (len(crossed) == 0) == (not hard)  # the hard edges of a box are its seams
     assert total  # some seam crosses a quad (else the split path is not tested here: tests/io is)
 
 

@@ -39,3 +39,19 @@ def test_extreme_coordinate_ranges_give_the_same_map(tmp_path, recwarn):
         assert rep["metrics"]["flipped"] == 0
     assert np.allclose(results, results[0], rtol=1e-9)
     assert not [w for w in recwarn if issubclass(w.category, RuntimeWarning)]
+
+
+def test_fixed_boundary_method_on_an_atlas_flattens_charts_with_the_atlas_method(tmp_path):
+    """A tube is no disk: its atlas charts pinned to circles (harmonic) would miss the stretch
+    bound down to tiny charts; the job flattens them with the atlas's method and says so."""
+    from uvtool.atlas import CHART_METHOD, MAX_STRETCH
+
+    V, F = synthetic.tube(40, 10)
+    src = tmp_path / "tube.obj"
+    write_obj(src, V, F)
+    own = unwrap_file(src, tmp_path / "own.obj", method=CHART_METHOD)
+    rep = unwrap_file(src, tmp_path / "h.obj", method="harmonic", options={"boundary": "square"})
+    assert rep["mode"] == "atlas" and rep["method"] == CHART_METHOD
+    assert any("not harmonic" in n for n in rep["notes"])
+    assert rep["charts"] == own["charts"] <= 4
+    assert rep["metrics"]["stretch_l2"] <= MAX_STRETCH

@@ -7,6 +7,7 @@ The door the jobs use: `build_atlas` (segment, flatten, pack a mesh), `pack_sing
 from .pipeline import (
     CHART_METHOD,
     CHART_OPTIONS,
+    HARD_ANGLE,
     MAX_STRETCH,
     Atlas,
     build_atlas,
@@ -14,5 +15,5 @@ from .pipeline import (
     single_chart_problem,
 )
 
-__all__ = ["CHART_METHOD", "CHART_OPTIONS", "MAX_STRETCH", "Atlas", "build_atlas", "pack_single_chart",
+__all__ = ["CHART_METHOD", "CHART_OPTIONS", "HARD_ANGLE", "MAX_STRETCH", "Atlas", "build_atlas", "pack_single_chart",
            "single_chart_problem"]

@@ -20,12 +20,13 @@ import numpy as np
 
 from ..geometry.measures import signed_doublearea_2d
 from ..param import get_method
+from ..param.projection import nearly_planar
 from ..processes import die_with_parent, release_memory
 from . import coarse as _coarse
 from .charts import disk_faces, flatten_chart, local_mesh, triangle_charts
 from .coarse import COARSE_ABOVE, coarse_parts, interpolate_map, simplify
 from .preprocess import manifold_pieces, weld_coincident
-from .segment import bisect, dual_graph
+from .segment import HARD_ANGLE, bisect, dual_graph, feature_regions, hard_pairs, quad_partners
 
 #: Default bound on each chart's Sander L2 stretch.
 MAX_STRETCH = 1.05
@@ -33,9 +34,12 @@ MAX_STRETCH = 1.05
 #: iterations: a chart that is not good enough is split, not iterated longer).
 CHART_METHOD = "arap"
 CHART_OPTIONS = {"arap": {"iterations": 10, "tol": 1e-3}}
-#: Charts with fewer faces are not split for stretch (only where a guarantee fails):
-#: on rough or noisy surfaces the stretch is in every small patch, and more charts
-#: would not lower it.
+#: Charts whose faces are all within this angle (radians) of their mean normal are flattened
+#: by projection (L2 stretch within 1e-8 of 1)
+PLANAR_TILT = 1e-4
+#: Charts of large pieces (segmented coarse-to-fine) with fewer faces are not split for
+#: stretch (only where a guarantee fails): on rough or noisy scans the stretch is in every
+#: small patch, and more charts would not lower it. The report counts them (``stretch_kept``).
 MIN_STRETCH_SPLIT = 16
 
 
@@ -296,7 +300,8 @@ class Segmentation:
 
 
 def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatten_options=None,
-            progress=None, coarse=True, workers=None, _pool=None):
+            progress=None, coarse=True, workers=None, hard_angle=HARD_ANGLE, groups=None, strict=True,
+            _pool=None):
     """Cut a triangle mesh into checked, flattened disk charts.
 
     Parameters
@@ -324,6 +329,15 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
         Segment pieces of more than `COARSE_ABOVE` faces on a simplified copy
         first (`uvtool.atlas.coarse`); the result is checked at full resolution
         all the same.
+    hard_angle : float
+        Degrees: glued faces whose normals differ by more are always on two charts
+        (`uvtool.atlas.segment.hard_pairs`; 180: none). Not applied to the pieces segmented
+        coarse-to-fine (scans, whose sharp edges are noise).
+    groups : (m,) int, optional
+        A group per face (material): faces of different groups are on different charts.
+    strict : bool
+        With ``coarse=False``: split every chart over the bound down to single triangles
+        (else charts under `MIN_STRETCH_SPLIT` faces are kept, as on large pieces).
     _pool : _Pool, optional
         Worker processes to share (the coarse pass of a large piece runs in
         those of its fine pass, even on small levels); the caller closes it.
@@ -350,7 +364,14 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
     bulk = [single_triangle_charts(Vp, Fp, np.flatnonzero(alone))]
     # so are small pieces whose glued pairs form a tree (strips, quads): unfolded in bulk
     pairs = np.bincount(pieces.labels[pieces.glued[:, 0]], minlength=len(sizes)) if len(pieces.glued) else 0
-    tree = (sizes > 1) & (sizes <= TREE_MAX_FACES) & (pairs == sizes - 1)
+    hard = hard_pairs(Vp, Fp, pieces.glued, hard_angle, groups)
+    # pieces cut at hard edges, whose charts all meet the stretch bound: all but the large ones
+    # (scans: their sharp edges and small stretched patches are noise, `MIN_STRETCH_SPLIT`)
+    fine = sizes <= COARSE_ABOVE if coarse else np.full(len(sizes), strict)
+    hard &= fine[pieces.labels[pieces.glued[:, 0]]] if len(hard) else hard
+    # pieces with a hard edge are cut into regions first, not unfolded whole
+    with_hard = np.bincount(pieces.labels[pieces.glued[hard, 0]], minlength=len(sizes)) > 0
+    tree = (sizes > 1) & (sizes <= TREE_MAX_FACES) & (pairs == sizes - 1) & ~with_hard
     rest = np.flatnonzero(~alone & ~tree[pieces.labels])
     if tree.any():
         tc, rejected = unfolded_tree_charts(Vp, Fp, pieces.glued, pieces.labels, np.flatnonzero(tree[pieces.labels]))
@@ -373,6 +394,21 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
                 args = (Vp[verts], Fl, _coarse.COARSE_FACES)
                 simplified[i] = (verts, Fl, simplify(*args) if ex is None else ex.submit(simplify, *args))
         W = dual_graph(Vp, Fp, pieces.glued)
+        partner = quad_partners(Vp, Fp, pieces.glued, pieces.glued_edge)
+        if hard.any():
+            # pieces with hard edges become their regions (none of them is large: `simplified`
+            # is re-keyed to the new positions of the large pieces)
+            cut = [with_hard[pieces.labels[faces[0]]] for faces in piece_faces]
+            regions = iter(feature_regions(W, pieces.glued, hard, [f for f, c in zip(piece_faces, cut) if c], partner))
+            new, moved = [], {}
+            for i, (faces, c) in enumerate(zip(piece_faces, cut)):
+                if c:
+                    new.extend(next(regions))
+                else:
+                    moved[i] = len(new)
+                    new.append(faces)
+            piece_faces = new
+            simplified = {moved[i]: v for i, v in simplified.items()}
         # work items: (faces, None or a map that can start the flattening: the (vertices, map) of a
         # parent, or a coarse chart (positions, faces, map))
         todo = []
@@ -409,7 +445,7 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
             """Keep a chart or split it: the work items of its halves."""
             nonlocal done_faces
             UV, status, stretch, Fd = result
-            if status == "stretch" and len(faces) < MIN_STRETCH_SPLIT:
+            if status == "stretch" and len(faces) < MIN_STRETCH_SPLIT and not fine[pieces.labels[faces[0]]]:
                 status = "ok"
                 reasons["stretch_kept"] += 1
             if status == "ok":
@@ -421,7 +457,7 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
             reasons[status] += 1
             # a locally injective map of the whole is a good start for its halves
             child = None if UV is None else (verts, UV)
-            return [(half, child) for half in bisect(W, faces)]
+            return [(half, child) for half in bisect(W, faces, partner=partner)]
 
         while todo:
             bound = max_stretch
@@ -445,7 +481,8 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
 
 def _coarse_charts(Vc, Fc, method, max_stretch, flatten_options, pool, with_maps):
     """Charts of a simplified copy for `coarse_parts`: (faces, None or (positions, faces, map)) each."""
-    seg = segment(Vc, Fc, method, max_stretch, None, flatten_options, coarse=False, _pool=pool)
+    seg = segment(Vc, Fc, method, max_stretch, None, flatten_options, coarse=False, hard_angle=180.0, strict=False,
+                  _pool=pool)
     if not with_maps:
         return [(c.faces, None) for c in seg.charts]
     Vs = Vc[seg.pieces.vertex]
@@ -474,6 +511,11 @@ def _flatten_task(args):
     func = get_method(method).load()
 
     def flatten(Vc, Fc, init=None):
+        # a planar chart (a CAD face, a wall, a box side): its projection is the isometry every
+        # free-boundary method converges to, without a solve
+        flat = nearly_planar(Vc, Fc, PLANAR_TILT)
+        if flat is not None:
+            return flat
         return func(Vc, Fc, **opts) if init is None else func(Vc, Fc, init=init, **opts)
 
     if isinstance(init, tuple):  # a coarse chart's map, carried to this chart's vertices
@@ -590,7 +632,8 @@ class Atlas:
 
 
 def build_atlas(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, resolution=2048, padding=4,
-                texels_per_unit=None, flatten_options=None, clock=None, progress=None):
+                texels_per_unit=None, flatten_options=None, clock=None, progress=None, hard_angle=HARD_ANGLE,
+                groups=None):
     """Segment, flatten and pack a mesh into one atlas.
 
     Parameters
@@ -598,7 +641,7 @@ def build_atlas(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, r
     V : (n, 3) float64
     F : (m, 3) int64
         Faces with positive area and distinct vertices.
-    method, max_stretch, max_charts, flatten_options
+    method, max_stretch, max_charts, flatten_options, hard_angle, groups
         See `segment`.
     resolution, padding, texels_per_unit
         See `uvtool.atlas.pack.pack_charts` (texels per unit of V's length).
@@ -611,7 +654,8 @@ def build_atlas(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, r
     """
     from .pack import ChartArrays, pack_chart_arrays
 
-    seg = segment(V, F, method, max_stretch, max_charts, flatten_options, progress)
+    seg = segment(V, F, method, max_stretch, max_charts, flatten_options, progress, hard_angle=hard_angle,
+                  groups=groups)
     release_memory()  # the segmentation's temporaries: not resident through packing and metrics
     if clock is not None:
         clock.lap("segment")

@@ -1,4 +1,10 @@
-"""Seam-aware splitting of a chart in two, on the mesh's dual graph.
+"""Where charts are cut: hard edges first, then seam-aware bisection on the dual graph.
+
+Hard edges (a dihedral angle above the hard angle, or the border of two face groups such
+as materials) are where an artist puts seams: every one of them becomes a seam.
+`feature_regions` cuts the pieces into the regions the hard edges enclose, and cuts
+further a region that a hard edge enters without closing it, so that the edge lies
+between two charts.
 
 The dual graph joins faces glued along an edge. Its edge lengths are centroid
 distances made longer across sharp edges, so shortest-path regions stop at
@@ -8,12 +14,112 @@ or concave) edges where there are any, and is short where there are not.
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import dijkstra
+from scipy.sparse.csgraph import connected_components, dijkstra
 
 from ..geometry.measures import face_normals
 
 #: How much longer a dual edge is across a 90-degree crease (per unit of 1 - cos).
 CREASE_WEIGHT = 8.0
+#: Default hard angle (degrees): glued faces whose normals differ by more are cut apart.
+#: Below the 90 degrees of boxes and the caps of cylinders, above the 45 degrees between the
+#: sides of an octagonal prism (which unroll as one band); Blender's Smart UV Project
+#: defaults to 66.
+HARD_ANGLE = 60.0
+
+
+def hard_pairs(V, F, glued, hard_angle=HARD_ANGLE, groups=None):
+    """Which glued face pairs are cut by a hard edge.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+        Consistently wound faces (per piece).
+    glued : (g, 2) int64
+        Face pairs sharing an edge.
+    hard_angle : float
+        Degrees; pairs whose unit normals are more than this apart are hard (180: none).
+    groups : (m,) int, optional
+        A group per face (material, OBJ group): pairs of different groups are hard.
+
+    Returns
+    -------
+    (g,) bool
+    """
+    if len(glued) == 0:
+        return np.zeros(0, dtype=bool)
+    N = face_normals(V, F)
+    f, g = glued[:, 0], glued[:, 1]
+    cos = np.sum(N[f] * N[g], axis=1)
+    hard = cos < np.cos(np.radians(min(float(hard_angle), 180.0))) if hard_angle < 180 else np.zeros(len(f), bool)
+    if groups is not None:
+        groups = np.asarray(groups)
+        hard |= groups[f] != groups[g]
+    return hard
+
+
+def feature_regions(W, glued, hard, pieces, partner=None):
+    """Cut face sets into regions whose every hard pair lies between two regions.
+
+    First the connected regions of each set through the glued pairs that are not hard;
+    then a region that still holds a hard pair (a crease that fades out inside it) is
+    bisected (`bisect`) with the two faces of such a pair as seeds, until none is
+    left.
+
+    Parameters
+    ----------
+    W : (m, m) csr_matrix
+        From `dual_graph`.
+    glued : (g, 2) int64
+    hard : (g,) bool
+        From `hard_pairs`.
+    pieces : list of (k,) int64
+        Sorted, disjoint face sets (connected in W).
+    partner : (m,) int64, optional
+        Quad partners for `bisect`.
+
+    Returns
+    -------
+    list of list of (k,) int64
+        Per input set, its regions' sorted face ids, ordered by first face.
+    """
+    m = W.shape[0]
+    soft = glued[~hard]
+    G = sp.coo_matrix((np.ones(len(soft)), (soft[:, 0], soft[:, 1])), shape=(m, m))
+    _, region = connected_components(G, directed=False)
+    hp = glued[hard]
+    inner = hp[region[hp[:, 0]] == region[hp[:, 1]]]  # hard pairs inside one region
+    inner_of = {}
+    for f, g in inner.tolist():
+        inner_of.setdefault(int(region[f]), []).append((f, g))
+    out = []
+    for faces in pieces:
+        r = region[faces]
+        order = np.argsort(r, kind="stable")
+        cuts = np.flatnonzero(np.diff(r[order])) + 1
+        parts = sorted(np.split(faces[order], cuts), key=lambda a: a[0])
+        cut = []
+        for part in parts:
+            pairs = inner_of.get(int(region[part[0]]))
+            cut.extend(_split_at_pairs(W, part, pairs, partner) if pairs else [part])
+        out.append(sorted(cut, key=lambda a: a[0]))
+    return out
+
+
+def _split_at_pairs(W, faces, pairs, partner=None):
+    """Bisect `faces` until no pair of `pairs` has both faces in one part."""
+    todo, done = [faces], []
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    while todo:
+        part = todo.pop()
+        inside = np.isin(pairs[:, 0], part) & np.isin(pairs[:, 1], part)
+        if not inside.any() or len(part) < 2:
+            done.append(part)
+            continue
+        f, g = pairs[np.flatnonzero(inside)[0]]
+        seeds = np.searchsorted(part, [f, g])
+        todo.extend(bisect(W, part, seeds=seeds, partner=partner))
+    return sorted(done, key=lambda a: a[0])
 
 
 def dual_graph(V, F, glued, crease_weight=CREASE_WEIGHT):
@@ -46,7 +152,35 @@ def dual_graph(V, F, glued, crease_weight=CREASE_WEIGHT):
     return (W + W.T).tocsr()
 
 
-def bisect(W, faces):
+#: Glued triangles whose normals are within this angle (degrees) can be a planar quad.
+QUAD_TOLERANCE = 1.0
+
+
+def quad_diagonals(V, F, glued, glued_edge):
+    """Glued pairs that are the two triangles of a planar quad, split along its diagonal.
+
+    The shared edge is the strictly longest edge of both triangles (by more than 1e-6, so
+    that each triangle has one partner at most: the equal spokes of a fan are no
+    diagonals) and the normals agree within `QUAD_TOLERANCE`: how triangulated quads of
+    CAD and low-poly models look (a mesh of a quad's triangles carries no other trace of
+    the quad).
+
+    Returns
+    -------
+    (g,) bool
+    """
+    f, g = glued[:, 0], glued[:, 1]
+    N = face_normals(V, F)
+    cos = np.sum(N[f] * N[g], axis=1)
+    E = np.sort(np.linalg.norm(V[np.roll(F, -1, axis=1)] - V[F], axis=2), axis=1)
+    shared = np.linalg.norm(V[glued_edge[:, 0]] - V[glued_edge[:, 1]], axis=1)
+    tie = 1.0 - 1e-9
+    longest = (shared >= tie * E[f, 2]) & (shared >= tie * E[g, 2])
+    strict = (E[f, 1] < (1 - 1e-6) * E[f, 2]) & (E[g, 1] < (1 - 1e-6) * E[g, 2])
+    return (cos > np.cos(np.radians(QUAD_TOLERANCE))) & longest & strict
+
+
+def bisect(W, faces, seeds=None, partner=None):
     """Split a connected set of faces into two connected halves.
 
     Two seeds far apart (the face farthest from the first face, then the face
@@ -60,6 +194,12 @@ def bisect(W, faces):
         From `dual_graph`.
     faces : (k,) int64
         Sorted face ids, k >= 2, connected in W.
+    seeds : (2,) int, optional
+        The two seeds (positions in `faces`, distinct) instead of two far-apart faces.
+    partner : (m,) int64, optional
+        The other triangle of each face's planar quad (-1: none; `quad_partners`): a quad
+        the halves would split goes whole to one of them (where both halves stay
+        connected), so that cuts follow the quads' edges.
 
     Returns
     -------
@@ -67,17 +207,56 @@ def bisect(W, faces):
         Sorted face ids of the two halves (both non-empty).
     """
     sub = W[faces][:, faces]
-    d0 = dijkstra(sub, directed=False, indices=0)
+    d0 = dijkstra(sub, directed=False, indices=0 if seeds is None else int(seeds[0]))
     reach = np.isfinite(d0)
     if not reach.all():  # not connected: split off the first face's component
         return faces[reach], faces[~reach]
-    s1 = int(np.argmax(np.where(np.isfinite(d0), d0, -1)))
-    d1 = dijkstra(sub, directed=False, indices=s1)
-    s2 = int(np.argmax(np.where(np.isfinite(d1), d1, -1)))
+    if seeds is None:
+        s1 = int(np.argmax(np.where(np.isfinite(d0), d0, -1)))
+        d1 = dijkstra(sub, directed=False, indices=s1)
+        s2 = int(np.argmax(np.where(np.isfinite(d1), d1, -1)))
+    else:
+        s1, s2, d1 = int(seeds[0]), int(seeds[1]), d0
     d2 = dijkstra(sub, directed=False, indices=s2)
     side = d2 < d1
     if not side.any() or side.all():  # ties everywhere (e.g. two faces at zero distance)
         side = np.zeros(len(faces), dtype=bool)
         side[s2] = True
+    elif partner is not None:
+        side = _whole_quads(sub, faces, side, partner, (s1, s2))
     return faces[~side], faces[side]
+
+
+def _whole_quads(sub, faces, side, partner, seeds):
+    """`side` with each split quad moved whole to one half, if both halves stay connected."""
+    p = partner[faces]
+    k = np.flatnonzero(p >= 0)
+    pos = np.searchsorted(faces, p[k])
+    inside = (pos < len(faces)) & (faces[np.minimum(pos, len(faces) - 1)] == p[k])
+    f, g = k[inside], pos[inside]
+    split = (side[f] != side[g]) & (f < g)
+    if not split.any():
+        return side
+    f, g = f[split], g[split]
+    new = side.copy()
+    # the triangle on the larger half's side moves (never a seed)
+    big = np.count_nonzero(side) > len(side) / 2
+    move = np.where(side[f] == big, f, g)
+    stay = np.where(move == f, g, f)
+    keep_seed = ~np.isin(move, seeds)
+    new[move[keep_seed]] = side[stay[keep_seed]]
+    for half in (new, ~new):
+        idx = np.flatnonzero(half)
+        if len(idx) == 0 or connected_components(sub[idx][:, idx], directed=False)[0] != 1:
+            return side
+    return new
+
+
+def quad_partners(V, F, glued, glued_edge):
+    """The other triangle of each face's planar quad, or -1: (m,) int64 (`quad_diagonals`)."""
+    partner = np.full(len(F), -1, dtype=np.int64)
+    if len(glued):
+        q = glued[quad_diagonals(V, F, glued, glued_edge)]
+        partner[q[:, 0]], partner[q[:, 1]] = q[:, 1], q[:, 0]
+    return partner
 

@@ -22,6 +22,9 @@ log = logging.getLogger("uvtool")
 @click.option("--max-stretch", type=click.FloatRange(1.0, min_open=True), default=None, metavar="L2",
               help="Atlas: split charts until each one's Sander L2 stretch is at most this [default: 1.05]. "
                    "Larger values give fewer charts and shorter seams.")
+@click.option("--hard-angle", type=click.FloatRange(0, 180), default=None, metavar="DEGREES",
+              help="Atlas: edges whose faces' normals differ by more than this are always seams "
+                   "[default: 60]; 180: none.")
 @click.option("--max-charts", type=click.IntRange(1), default=None, metavar="N",
               help="Atlas: stop splitting for stretch at N charts (charts are still split where a "
                    "flattening flips or overlaps).")
@@ -46,8 +49,8 @@ log = logging.getLogger("uvtool")
 @REPORT
 @JSON
 @verbosity
-def unwrap(input_path, output, method, atlas, max_stretch, max_charts, resolution, padding, texels_per_unit,
-           boundary, iterations, chart_ids, layout, heatmap, image_size, report, as_json):
+def unwrap(input_path, output, method, atlas, max_stretch, hard_angle, max_charts, resolution, padding,
+           texels_per_unit, boundary, iterations, chart_ids, layout, heatmap, image_size, report, as_json):
     """Flatten any mesh into [0,1]^2: one chart for a disk, else a packed atlas.
 
     The output keeps the input's vertices exactly (order, count, values); UVs
@@ -60,7 +63,8 @@ def unwrap(input_path, output, method, atlas, max_stretch, max_charts, resolutio
 
     with FaceProgress(click.get_current_context(), f"unwrap {os.path.basename(input_path)}") as progress:
         rep = unwrap_file(input_path, output, method=method, options=given(boundary=boundary, iterations=iterations),
-                          report=report, atlas=atlas, max_stretch=max_stretch, max_charts=max_charts,
+                          report=report, atlas=atlas, max_stretch=max_stretch, hard_angle=hard_angle,
+                          max_charts=max_charts,
                           resolution=resolution, padding=padding, texels_per_unit=texels_per_unit,
                           chart_ids=chart_ids, layout=layout, heatmap=heatmap, image_size=image_size,
                           progress=progress)

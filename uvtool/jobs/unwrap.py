@@ -135,7 +135,7 @@ def disk_layout(clean, disk, method, options, resolution, padding, texels_per_un
 
 
 def atlas_layout(clean, method, options, max_stretch, max_charts, resolution, padding, texels_per_unit,
-                 clock=None, progress=None):
+                 clock=None, progress=None, hard_angle=None):
     """Segment, flatten each chart with `method` and pack (`uvtool.atlas.build_atlas`)."""
     from ..atlas import CHART_OPTIONS, build_atlas
 
@@ -143,7 +143,8 @@ def atlas_layout(clean, method, options, max_stretch, max_charts, resolution, pa
     opts = dict(CHART_OPTIONS.get(method, {}), **options)
     at = build_atlas(clean.V, clean.F, method=method, max_stretch=max_stretch, max_charts=max_charts,
                      resolution=resolution, padding=padding, texels_per_unit=texels_per_unit,
-                     flatten_options=opts, clock=clock, progress=progress)
+                     flatten_options=opts, clock=clock, progress=progress,
+                     **({} if hard_angle is None else {"hard_angle": hard_angle}))
     pieces = at.segmentation.pieces
     topo = {"pieces": int(pieces.labels.max() + 1) if len(pieces.labels) else 0,
             "nonmanifold_edges_cut": pieces.nonmanifold_edges, "vertices_split": pieces.split_vertices}
@@ -181,7 +182,7 @@ def xatlas_layout(mesh, resolution, padding, timeout, path=None):
 
 @transactional
 def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, max_stretch=None,
-                max_charts=None, resolution=2048, padding=4, texels_per_unit=None, chart_ids=None,
+                hard_angle=None, max_charts=None, resolution=2048, padding=4, texels_per_unit=None, chart_ids=None,
                 progress=None, xatlas_timeout=600, layout=None, heatmap=None, image_size=1024):
     """Run the whole unwrap job on files; returns the report dict.
 
@@ -205,11 +206,13 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
     report, chart_ids, layout, heatmap : path, optional
         Also write the JSON report, the chart id of every output face, and images of the UV
         layout over the checker and over the per-face L2 stretch (``image_size`` pixels a side).
-    atlas, max_stretch, max_charts, resolution, padding, texels_per_unit
+    atlas, max_stretch, hard_angle, max_charts, resolution, padding, texels_per_unit
         Atlas settings (`uvtool.atlas.build_atlas`); ``texels_per_unit`` is per unit of the
         file's length.
     """
-    from ..atlas import MAX_STRETCH, CHART_METHOD
+    from ..atlas import CHART_METHOD, HARD_ANGLE, MAX_STRETCH
+    from ..atlas.coarse import COARSE_ABOVE
+    from ..atlas.pipeline import MIN_STRETCH_SPLIT
 
     options = dict(options or {})
     for target in (layout, heatmap):
@@ -217,6 +220,7 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
             check_image_path(target)
     check_outputs(out, report, chart_ids, layout, heatmap, inputs=(inp,))
     max_stretch = MAX_STRETCH if max_stretch is None else float(max_stretch)
+    hard_angle = HARD_ANGLE if hard_angle is None else float(hard_angle)
     clock = Clock()
     mesh = read_mesh(inp, asset=keeps_asset(out))
     clock.lap("read")
@@ -244,9 +248,21 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
             lay, problem = disk_layout(clean, disk, dm, options, resolution, padding, tpu, path=inp)
             if problem is not None:
                 notes.append(f"single-chart {dm} flattening failed its checks ({problem}); atlas mode")
+    if lay is None and method is not None and METHODS[method].kind == "fixed-boundary":
+        # each chart's boundary pinned to a circle misses the stretch bound on every chart
+        # but tiny ones (thousands of charts): the atlas flattens with its own method
+        notes.append(f"atlas charts flattened by {CHART_METHOD}, not {method}: a fixed convex boundary per "
+                     "chart cannot meet the stretch bound")
+        method = CHART_METHOD
+        options = {k: v for k, v in options.items() if k in METHODS[CHART_METHOD].options}
     if lay is None:
         lay = atlas_layout(clean, method or CHART_METHOD, options, max_stretch, max_charts, resolution, padding,
-                           tpu, clock=clock, progress=progress)
+                           tpu, clock=clock, progress=progress, hard_angle=hard_angle)
+        kept = lay.method_info["splits"].get("stretch_kept", 0)
+        if kept:
+            notes.append(f"{kept} charts of fewer than {MIN_STRETCH_SPLIT} faces on pieces of more than "
+                         f"{COARSE_ABOVE} faces kept above --max-stretch {max_stretch:g} (rough or noisy "
+                         "patches: splitting them further adds seams, not accuracy)")
     clock.lap("parameterize")
     repairs += lay.repairs
     if lay.reoriented.any():
@@ -283,7 +299,8 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
     rep = header(
         "unwrap", input=str(inp), output=str(out), mode=lay.mode, method=lay.method,
         options={"boundary": options.get("boundary", "circle"), "iterations": options.get("iterations"),
-                 "atlas": bool(atlas), "max_stretch": max_stretch, "max_charts": max_charts,
+                 "atlas": bool(atlas), "max_stretch": max_stretch, "hard_angle": hard_angle,
+                 "max_charts": max_charts,
                  "resolution": resolution, "padding": padding, "texels_per_unit": texels_per_unit},
         mesh={"vertices": int(len(mesh.V)), "faces": int(len(mesh.F)),
               "used_vertices": int(len(clean.V)), "used_faces": int(len(clean.F))},

@@ -48,6 +48,9 @@ ROWS_MIN_CHARTS = 1000
 #: per strategy: (atlas share filled at the first scale, trials, stop ratio fail / fit); rows:
 #: (box area over used area assumed at the first scale, trials, stop ratio)
 _SEARCH = {"grid": (0.70, 8, 1.01), "skyline": (0.8, 12, 1.003), "rows": (1.1, 3, 1.004)}
+#: the grid strategy's coarse scale search places on cells of R // COARSE_CELLS pixels, then
+#: at most REFINE_TRIALS scales on the fine cells
+COARSE_CELLS, REFINE_TRIALS = 256, 2
 #: placement configurations tried: (order `placement_order`, key weight `kw` of
 #: `uvtool.atlas.pack.grid.place`); the first one in the scale search, the others after it
 #: (`_search_scale`) or, at a fixed scale, on failure
@@ -160,6 +163,7 @@ def pack_chart_arrays(charts, resolution=2048, padding=4, texels_per_unit=None, 
     strategy = strategy or ("grid" if n <= GRID_MAX_CHARTS else "rows" if n >= ROWS_MIN_CHARTS else "skyline")
     ch = Charts(charts, fast_angles=strategy == "rows")
     g = grid.CELL if R >= 1024 else 1
+    cell = {"g": g}  # the cell size of the grid placements (a coarse search first: see below)
     R_user, R = R, Rp  # placement in the enlarged square
 
     orders = {}  # placement orders by name (CONFIGS)
@@ -180,18 +184,19 @@ def pack_chart_arrays(charts, resolution=2048, padding=4, texels_per_unit=None, 
             profs = [ch.profiles(s, r, v) for v in range(len(ch.variants))]
             height, place = skyline.place(order, profs, R)
             return height, (s, [p[0] for p in profs], place)
-        if cache.get("s") != s:
-            dims0 = ch.dims(s, r, 0, g)
+        gc = cell["g"]
+        if cache.get("s") != (s, gc):
+            dims0 = ch.dims(s, r, 0, gc)
             big = np.flatnonzero(dims0[:, 0] * dims0[:, 1] > TURN_AREA * R * R)
-            cache["s"] = s
-            cache["fps"] = [ch.footprints(s, r, 0, None, g)] + [
-                ch.footprints(s, r, v, big, g) for v in range(1, len(ch.variants))]
+            cache["s"] = (s, gc)
+            cache["fps"] = [ch.footprints(s, r, 0, None, gc)] + [
+                ch.footprints(s, r, v, big, gc) for v in range(1, len(ch.variants))]
             cache["turned"] = {}
             memo.clear()
         fps = cache["fps"]
         key = (order.tobytes(), kw)
         if key not in memo:
-            memo[key] = grid.place(order, fps, R, g, kw, cache["turned"])
+            memo[key] = grid.place(order, fps, R, gc, kw, cache["turned"])
         height, place = memo[key]
         return height, (s, [f[0] for f in fps], place)
 
@@ -218,8 +223,33 @@ def pack_chart_arrays(charts, resolution=2048, padding=4, texels_per_unit=None, 
         best, best_h, trials = _search_rows(attempt, ch, R, r, *_SEARCH[strategy], size=R_user, padding=pad)
     else:
         extra = min(POLISH_MAX, POLISH_WORK // ch.n) if strategy == "grid" and ch.n > 1 else 0
-        best, best_h, trials = _search_scale(attempt, ch, R, r, *_SEARCH[strategy], size=R_user, extra=extra,
-                                              padding=pad)
+        start, coarse_trials = None, 0
+        coarse = max(g, R // COARSE_CELLS)
+        if strategy == "grid" and coarse > g and ch.n > 1:
+            # the scale searched on cells of `coarse` pixels first (footprints and grid 16 times
+            # smaller at 2048): its best placement is valid on the finer cells too (coarse
+            # footprints contain the fine ones, coarse offsets are fine ones), so the fine
+            # search starts where it fits and only climbs the last percents
+            # (the polish over the other configurations too: the fine search keeps the winner's)
+            cell["g"] = coarse
+            t = _Trials(attempt, R)
+            try:
+                (start, _, _), _, coarse_trials = _search_scale(attempt, ch, R, r, *_SEARCH[strategy],
+                                                                size=R_user, padding=pad, extra=extra, trials=t)
+                extra = 0
+            except ProcessingError:  # nothing fits on coarse cells: search on the fine ones alone
+                start = None
+            cell["g"] = g
+        fill, max_trials, tol = _SEARCH[strategy]
+        fine = None
+        if start is not None:  # the coarse best stands unless a larger scale fits on fine cells
+            fine = _Trials(attempt, R, t.best_cfg)
+            fine.best, fine.best_s, fine.best_h = t.best, t.best_s, t.best_h
+            start = t.best_s * min(1.05, max(1.005, math.sqrt(R / max(t.best_h, 1))))
+        best, best_h, trials = _search_scale(attempt, ch, R, r, fill, max_trials if start is None else REFINE_TRIALS,
+                                              tol, size=R_user, extra=extra, padding=pad, start=start,
+                                              trials=fine)
+        trials += coarse_trials
     s, dims, place = best
     UV, info = _finish(ch, s, r, R_user, dims, place, best_h, trials, shift)
     info["strategy"] = strategy
@@ -237,17 +267,20 @@ def placement_order(ch, name):
 class _Trials:
     """The placements tried by a scale search: the largest scale that fits, the least that fails."""
 
-    def __init__(self, attempt, R):
-        self.attempt, self.R = attempt, R
+    def __init__(self, attempt, R, cfg=0):
+        self.attempt, self.R, self.cfg = attempt, R, cfg
         self.best, self.best_s, self.best_h, self.fail_s, self.n = None, 0.0, None, math.inf, 0
+        self.best_cfg = cfg
 
-    def run(self, s, *cfg):
-        """Place at scale `s` (and configuration `cfg`); returns the height used or needed."""
-        h, res = self.attempt(s, *cfg)
+    def run(self, s, cfg=None):
+        """Place at scale `s` (and configuration `cfg`, default the search's); returns the height
+        used or needed."""
+        cfg = self.cfg if cfg is None else cfg
+        h, res = self.attempt(s, cfg)
         self.n += 1
         if h <= self.R:
             if s > self.best_s:
-                self.best, self.best_s, self.best_h = res, s, h
+                self.best, self.best_s, self.best_h, self.best_cfg = res, s, h, cfg
         else:
             self.fail_s = min(self.fail_s, s)
         return h
@@ -276,7 +309,8 @@ def _scale_bound(attempt, ch, R, r, size, padding):
     return max(R - 2 * r - 0.5 - 1e-4, 1) / span, None
 
 
-def _search_scale(attempt, ch, R, r, fill, max_trials, tol, size=None, extra=0, padding=None):
+def _search_scale(attempt, ch, R, r, fill, max_trials, tol, size=None, extra=0, padding=None, start=None,
+                  cfg=0, trials=None):
     """Largest scale found whose packing fits: rescale by the height model, then bisect.
 
     The first scale fills the share `fill` of the atlas with chart area; a fit grows the
@@ -285,7 +319,9 @@ def _search_scale(attempt, ch, R, r, fill, max_trials, tol, size=None, extra=0, 
     fraction placed); once a fit and a failure bracket it, geometric bisection until they
     are within `tol`. At most `max_trials` scales once one fits. `size` and `padding` are
     the atlas side and the padding asked for, as the error messages report them (``2 r``
-    is the padding rounded up to even).
+    is the padding rounded up to even). `start`, `cfg`: the first scale and the placement
+    configuration instead (a coarse search's); `trials`: a `_Trials` to fill (its best
+    configuration is then known to the caller).
     """
     s_max, only_points = _scale_bound(attempt, ch, R, r, size, padding)
     if only_points:
@@ -294,7 +330,9 @@ def _search_scale(attempt, ch, R, r, fill, max_trials, tol, size=None, extra=0, 
     s = min(s_max, math.sqrt(fill * R * R / total)) if total > 0 else s_max
     if ch.n == 1:
         s = s_max  # one chart fits at the largest scale its longest side allows: one trial
-    t = _Trials(attempt, R)
+    elif start is not None:
+        s = min(s_max, start)
+    t = _Trials(attempt, R, cfg) if trials is None else trials
     while t.n < max_trials or (t.best is None and t.n < 60):
         h = t.run(s)
         if t.best is not None and t.fail_s / t.best_s < tol:
@@ -313,7 +351,7 @@ def _search_scale(attempt, ch, R, r, fill, max_trials, tol, size=None, extra=0, 
     # polish: the other placement configurations, each at a scale POLISH_STEP above the
     # best fit (packing is not monotone in the scale: a slightly larger one may fit); a
     # configuration is not tried again at or above a scale where it failed
-    failed = {0: t.fail_s}  # least failing scale of each configuration
+    failed = {cfg: t.fail_s}  # least failing scale of each configuration
     for i in range(extra):
         if t.best_s >= s_max:
             break
