@@ -14,6 +14,10 @@ Per mesh and tool, in the same run:
   the OBJ), the best a user of xatlas's Python binding can do;
 - ``compute s``: uvtool's repair, segmentation, flattening and packing (its report's
   timings); xatlas's ``generate`` call;
+- xatlas may grow or crop its atlas to W x H texels (not square, and past the resolution
+  asked for); its Python binding divides u by W and v by H, a stretch by W / H. Its UVs are
+  taken as they lie in its texture: the W x H image in a square of side max(W, H)
+  (``xatlas W x H`` in the JSON);
 - measured the same way on both outputs (this process, after the runs): ``charts``,
   ``util``: utilization at 2048 / padding 4 (`uvtool.raster.coverage.atlas_pixel_report`,
   pixel centres covered), ``L2 max`` / ``Linf max``: the largest Sander L2 / L-infinity
@@ -71,7 +75,8 @@ atlas.generate(pack_options=po)
 gen = time.perf_counter() - t
 vmap, idx, uvs = atlas[0]
 xatlas.export(sys.argv[2], V[vmap], idx, uvs)
-np.savez(sys.argv[3], vmap=vmap, idx=idx, uvs=uvs, gen=gen, atlases=atlas.atlas_count)
+np.savez(sys.argv[3], vmap=vmap, idx=idx, uvs=uvs, gen=gen, atlases=atlas.atlas_count,
+         width=atlas.width, height=atlas.height)
 '''
 
 
@@ -115,7 +120,8 @@ def run_xatlas(path, out, npz, script):
     if p.returncode:
         return {"error": (p.stderr.strip().splitlines() or ["exit %d" % p.returncode])[-1][:200]}
     z = np.load(npz)
-    return {"wall_s": wall, "compute_s": float(z["gen"]), "atlases": int(z["atlases"])}
+    return {"wall_s": wall, "compute_s": float(z["gen"]), "atlases": int(z["atlases"]),
+            "atlas_size": [int(z["width"]), int(z["height"])]}
 
 
 def _weld(V, F):
@@ -136,7 +142,11 @@ def measures(V, F, UV, FUV):
     F, FUV = np.asarray(F, np.int64), np.asarray(FUV, np.int64)
     labels = chart_labels(FUV)
     nc = int(labels.max()) + 1
-    pix = atlas_pixel_report(UV, FUV, labels, RESOLUTION, PADDING)
+    # faces of no area are left out of the pixel and hard-edge figures, as uvtool's own report
+    # does (they have no normal, and their UV is a point or a segment)
+    a2 = doublearea(V, F)
+    ok3 = a2 > 1e-12 * max(a2.max(initial=0.0), 1e-300)
+    pix = atlas_pixel_report(UV, FUV[ok3], labels[ok3], RESOLUTION, PADDING)
     # per-chart stretch, each chart normalized by its own areas
     Vu = (V - V.min(0)) / max(np.ptp(V, axis=0).max(), 1e-300)
     s1, s2, a3 = face_singular_values(Vu, F, UV, FUV)
@@ -172,9 +182,9 @@ def measures(V, F, UV, FUV):
     seam |= cnt > 2
     N = face_normals(V, Fw)
     hard = np.zeros(len(E), bool)
-    cos = np.sum(N[f[1:][pair]] * N[f[:-1][pair]], axis=1)
-    hard[e[1:][pair]] = cos < np.cos(np.radians(HARD_ANGLE))
-    ok3 = doublearea(V, F) > 0
+    fa, fb = f[1:][pair], f[:-1][pair]
+    cos = np.sum(N[fa] * N[fb], axis=1)
+    hard[e[1:][pair]] = (cos < np.cos(np.radians(HARD_ANGLE))) & ok3[fa] & ok3[fb]
     hull_area = np.zeros(nc)
     for c in range(nc):
         Q = UV[np.unique(FUV[labels == c])]
@@ -210,7 +220,12 @@ def uv_of_xatlas(src, npz):
     z = np.load(npz)
     V = np.asarray(m.vertices, np.float64)
     FUV = z["idx"].astype(np.int64)
-    return V, z["vmap"].astype(np.int64)[FUV], z["uvs"].astype(np.float64), FUV
+    # the binding divides u by the atlas width and v by its height: a W x H atlas (xatlas grows
+    # or crops it: 2379 x 1538 for a pavement tile asked at 2048) would come out stretched by
+    # W / H; its texels are square, so the atlas is the W x H image in a square of max(W, H)
+    W, H = float(z["width"]), float(z["height"])
+    UV = z["uvs"].astype(np.float64) * np.array([W, H]) / max(W, H)
+    return V, z["vmap"].astype(np.int64)[FUV], UV, FUV
 
 
 def fmt(x, d=3):

@@ -37,6 +37,25 @@ class ProcessingError(UvtoolError):
     exit_code = 1
 
 
+class TexelDensityError(ProcessingError):
+    """Charts do not fit the atlas at a fixed texel density.
+
+    Attributes
+    ----------
+    density : float
+        The density asked for, in texels per unit of the charts' lengths.
+    largest : float or None
+        About the largest density that could fit (the longest chart's side bound, or an
+        estimate from the rows needed), in the same units.
+    reason : str
+        What does not fit, in texels (independent of the length units).
+    """
+
+    def __init__(self, message, density, largest, reason, path=None):
+        super().__init__(message, path)
+        self.density, self.largest, self.reason = float(density), largest, reason
+
+
 class OutputError(UvtoolError):
     """An output file could not be written (full disk, file size limit, I/O error).
 

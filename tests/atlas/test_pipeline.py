@@ -353,3 +353,25 @@ def test_hard_edges_are_seams_and_charts_are_cut_there(make, charts):
     assert np.all(at.chart[q] == at.chart[quads[q]])
     rep = atlas_pixel_report(at.UV, at.FUV, at.chart, 2048, 4)
     assert rep["overlapping_pixels"] == 0
+
+
+def test_bent_charts_are_split_for_shape():
+    """A flat L of two 10 x 1 arms (area over hull area about 0.35) is cut until every chart
+    is compact; a flat square stays one chart."""
+    from conftest import grid
+
+    from uvtool.atlas.pipeline import MIN_COMPACTNESS, compactness
+
+    V, F = grid(11, 11)
+    x, y = V[F].mean(axis=1)[:, 0], V[F].mean(axis=1)[:, 1]
+    L = F[(x < 1) | (y < 1)]
+    used = np.unique(L)
+    remap = np.full(len(V), -1)
+    remap[used] = np.arange(len(used))
+    VL, FL = V[used], remap[L]
+    seg = segment(VL, FL)
+    assert len(seg.charts) >= 2 and seg.stats["splits"]["shape"] >= 1
+    for c in seg.charts:
+        assert compactness(c.UV, c.F) >= MIN_COMPACTNESS
+    whole = segment(V, F)
+    assert len(whole.charts) == 1 and compactness(whole.charts[0].UV, whole.charts[0].F) > 0.99

@@ -81,7 +81,9 @@ def test_bisect_keeps_planar_quads_whole():
     side = np.arange(64)
     plain = bisect(W, side)
     whole = bisect(W, side, partner=partner)
-    split = lambda halves: sum(np.isin(halves[0], q).sum() == 1 for q in side.reshape(-1, 2))
+    def split(halves):
+        return sum(np.isin(halves[0], q).sum() == 1 for q in side.reshape(-1, 2))
+
     assert split(plain) > 0  # (else this band does not test the snapping)
     assert split(whole) == 0
     for half in whole:

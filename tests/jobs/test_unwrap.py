@@ -55,3 +55,27 @@ def test_fixed_boundary_method_on_an_atlas_flattens_charts_with_the_atlas_method
     assert any("not harmonic" in n for n in rep["notes"])
     assert rep["charts"] == own["charts"] <= 4
     assert rep["metrics"]["stretch_l2"] <= MAX_STRETCH
+
+
+def test_texels_per_unit_misfit_is_stated_in_the_files_units(tmp_path):
+    """A density too high for the atlas fails at once (no footprint of millions of texels is
+    built), in the file's units, with the longest chart's length and the density that fits its
+    side; nothing is written."""
+    import pytest
+
+    from uvtool.errors import ProcessingError
+
+    V, F = synthetic.closed_cylinder(32, radius=10.0, height=20.0)
+    L = 16 * 2 * 10 * np.sin(np.pi / 32)  # the side's two strips: 16 quads of the 32-gon each
+    src, out = tmp_path / "cyl.obj", tmp_path / "out.obj"
+    write_obj(src, V, F)
+    for tpu in (1e7, 100.0):
+        with pytest.raises(ProcessingError) as err:
+            unwrap_file(src, out, texels_per_unit=tpu)
+        msg = err.value.message
+        assert f"at {tpu:g} texels per unit" in msg and f"would be {L * tpu:.0f} texels long" in msg, msg
+        fit = float(msg.split("at most about ")[1].split(" ")[0])
+        assert fit == pytest.approx(2048 / L, rel=0.01)  # the strip's length fills the side
+        assert not out.exists()
+    ok = unwrap_file(src, out, texels_per_unit=0.5 * fit)
+    assert ok["uv"]["texels_per_unit"] == pytest.approx(0.5 * fit)

@@ -37,6 +37,12 @@ CHART_OPTIONS = {"arap": {"iterations": 10, "tol": 1e-3}}
 #: Charts whose faces are all within this angle (radians) of their mean normal are flattened
 #: by projection (L2 stretch within 1e-8 of 1)
 PLANAR_TILT = 1e-4
+#: Charts of small pieces (cut at hard edges) whose area is below this share of their convex
+#: hull's are split like stretched ones (bent strips, crescents, stars: the space around them
+#: is lost to packing), from `MIN_SHAPE_SPLIT` faces on (0.5 -> 0.65: on the shared assets
+#: 63% -> 73% of them at least xatlas's utilization, benchmarks/assets.py)
+MIN_COMPACTNESS = 0.65
+MIN_SHAPE_SPLIT = 4
 #: Charts of large pieces (segmented coarse-to-fine) with fewer faces are not split for
 #: stretch (only where a guarantee fails): on rough or noisy scans the stretch is in every
 #: small patch, and more charts would not lower it. The report counts them (``stretch_kept``).
@@ -424,7 +430,8 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
             else:
                 todo.extend((faces[p], None if chart is None else ("coarse",) + chart) for p, chart in parts)
         charts = []
-        reasons = {"not_disk": 0, "solver": 0, "flipped": 0, "overlap": 0, "stretch": 0, "stretch_kept": 0}
+        reasons = {"not_disk": 0, "solver": 0, "flipped": 0, "overlap": 0, "stretch": 0, "stretch_kept": 0,
+                   "shape": 0}
         done_faces = len(bulk.faces)
         if progress is not None and done_faces:
             progress(done_faces)
@@ -448,6 +455,9 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
             if status == "stretch" and len(faces) < MIN_STRETCH_SPLIT and not fine[pieces.labels[faces[0]]]:
                 status = "ok"
                 reasons["stretch_kept"] += 1
+            if (status == "ok" and len(faces) >= MIN_SHAPE_SPLIT and bound < np.inf and fine[pieces.labels[faces[0]]]
+                    and compactness(UV, Fd) < MIN_COMPACTNESS):
+                status = "shape"  # a bent strip, a crescent, a star: it packs badly
             if status == "ok":
                 charts.append(Chart(faces, verts, Fd, UV, stretch))
                 done_faces += len(faces)
@@ -477,6 +487,20 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
         pool.close()
     return Segmentation(charts=ChartList.concatenate([ChartList.of(charts), bulk]), pieces=pieces,
                         stats={"splits": reasons})
+
+
+def compactness(UV, F):
+    """A chart's UV area over its convex hull's: 1 for convex charts, small for bent ones."""
+    from ..geometry.hull import convex_hull_2d
+
+    area = 0.5 * abs(signed_doublearea_2d(UV, F).sum())
+    try:
+        H = UV[convex_hull_2d(UV)]
+    except ValueError:  # no area
+        return 1.0
+    x, y = H[:, 0], H[:, 1]
+    hull = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+    return float(area / hull) if hull > 0 else 1.0
 
 
 def _coarse_charts(Vc, Fc, method, max_stretch, flatten_options, pool, with_maps):

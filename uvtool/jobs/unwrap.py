@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InputError, ProcessingError, TopologyError
+from ..errors import InputError, ProcessingError, TexelDensityError, TopologyError
 from ..io import read_mesh, write_lines
 from ..io.image import check_image_path
 from ..metrics.atlas import atlas_measures
@@ -234,35 +234,41 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
     notes = []
     tpu = None if texels_per_unit is None else float(texels_per_unit) * extent
     lay, laid_out = None, clean
-    if method == "xatlas":
-        if options:
-            raise InputError(f"xatlas does not take {', '.join(sorted(options))}")
-        lay, laid_out = xatlas_layout(mesh, resolution, padding, xatlas_timeout, path=str(inp))
-    elif not atlas:
-        try:
-            disk = check_disk(clean.F, inp)
-        except TopologyError as exc:
-            notes.append(f"atlas mode: {exc.message}")
-        else:
-            dm = method or METHODS.default
-            lay, problem = disk_layout(clean, disk, dm, options, resolution, padding, tpu, path=inp)
-            if problem is not None:
-                notes.append(f"single-chart {dm} flattening failed its checks ({problem}); atlas mode")
-    if lay is None and method is not None and METHODS[method].kind == "fixed-boundary":
-        # each chart's boundary pinned to a circle misses the stretch bound on every chart
-        # but tiny ones (thousands of charts): the atlas flattens with its own method
-        notes.append(f"atlas charts flattened by {CHART_METHOD}, not {method}: a fixed convex boundary per "
-                     "chart cannot meet the stretch bound")
-        method = CHART_METHOD
-        options = {k: v for k, v in options.items() if k in METHODS[CHART_METHOD].options}
-    if lay is None:
-        lay = atlas_layout(clean, method or CHART_METHOD, options, max_stretch, max_charts, resolution, padding,
-                           tpu, clock=clock, progress=progress, hard_angle=hard_angle)
-        kept = lay.method_info["splits"].get("stretch_kept", 0)
-        if kept:
-            notes.append(f"{kept} charts of fewer than {MIN_STRETCH_SPLIT} faces on pieces of more than "
-                         f"{COARSE_ABOVE} faces kept above --max-stretch {max_stretch:g} (rough or noisy "
-                         "patches: splitting them further adds seams, not accuracy)")
+    try:
+        if method == "xatlas":
+            if options:
+                raise InputError(f"xatlas does not take {', '.join(sorted(options))}")
+            lay, laid_out = xatlas_layout(mesh, resolution, padding, xatlas_timeout, path=str(inp))
+        elif not atlas:
+            try:
+                disk = check_disk(clean.F, inp)
+            except TopologyError as exc:
+                notes.append(f"atlas mode: {exc.message}")
+            else:
+                dm = method or METHODS.default
+                lay, problem = disk_layout(clean, disk, dm, options, resolution, padding, tpu, path=inp)
+                if problem is not None:
+                    notes.append(f"single-chart {dm} flattening failed its checks ({problem}); atlas mode")
+        if lay is None and method is not None and METHODS[method].kind == "fixed-boundary":
+            # each chart's boundary pinned to a circle misses the stretch bound on every chart
+            # but tiny ones (thousands of charts): the atlas flattens with its own method
+            notes.append(f"atlas charts flattened by {CHART_METHOD}, not {method}: a fixed convex boundary per "
+                         "chart cannot meet the stretch bound")
+            method = CHART_METHOD
+            options = {k: v for k, v in options.items() if k in METHODS[CHART_METHOD].options}
+        if lay is None:
+            lay = atlas_layout(clean, method or CHART_METHOD, options, max_stretch, max_charts, resolution, padding,
+                               tpu, clock=clock, progress=progress, hard_angle=hard_angle)
+            kept = lay.method_info["splits"].get("stretch_kept", 0)
+            if kept:
+                notes.append(f"{kept} charts of fewer than {MIN_STRETCH_SPLIT} faces on pieces of more than "
+                             f"{COARSE_ABOVE} faces kept above --max-stretch {max_stretch:g} (rough or noisy "
+                             "patches: splitting them further adds seams, not accuracy)")
+    except TexelDensityError as exc:  # restated in the file's units (the packer's are the unit-size copy's)
+        more = "" if exc.largest is None else f"; at most about {exc.largest / extent:.4g} fit"
+        raise ProcessingError(f"charts do not fit into a {resolution}x{resolution} atlas at {texels_per_unit:g} "
+                              f"texels per unit (padding {padding}): {exc.reason}{more}: lower --texels-per-unit "
+                              "or raise --resolution", inp) from None
     clock.lap("parameterize")
     repairs += lay.repairs
     if lay.reoriented.any():

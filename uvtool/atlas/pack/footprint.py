@@ -24,7 +24,8 @@ conservatively (`uvtool.raster.coverage`, grown by `_EPS`).
   between touched ones.
 
 Charts covering more than `TURN_AREA` of the atlas are also tried turned by the extra
-angles of `VARIANTS` (45 degrees); every form exists per variant ``v``.
+angles of `VARIANTS` (none by default: charts stay aligned with their best rectangle); every
+form exists per variant ``v``.
 
 Charts come as a list of ``(UV, F)`` pairs or, for very many, concatenated (`ChartArrays`,
 validated as a whole); with ``fast_angles`` the bounding rectangles of small charts are
@@ -48,9 +49,11 @@ _EPS = 1e-6
 _PIECE = 4.0
 #: sentinel for empty skyline profile entries
 BIG = 1 << 40
-#: extra footprint orientations (radians, on top of the 4 turns by 90 degrees) tried for
-#: charts covering more than TURN_AREA of the atlas: 8 orientations in all
-VARIANTS = (0.0, np.pi / 4)
+#: footprint orientations (radians from each chart's best rectangle, on top of the 4 turns by
+#: 90 degrees) tried for charts covering more than TURN_AREA of the atlas. Only the rectangle's
+#: own: a chart turned by 45 degrees puts hard-surface texels and lightmap rows on the
+#: diagonal, for +-1.5% utilization either way (building 0.854 -> 0.865, spot 0.714 -> 0.701)
+VARIANTS = (0.0,)
 TURN_AREA = 1e-3
 
 
@@ -364,7 +367,7 @@ class Charts:
         self.angle = rect_angles(V, voff, fast_angles)
         self.vchart = vchart
         self.V = V
-        # large footprints are also tried turned by 45 degrees
+        # (with VARIANTS beyond the first, large footprints are also tried turned by those angles)
         self.variants = [self._turn(self.angle + a) for a in VARIANTS]
 
     def _turn(self, angle):

@@ -8,8 +8,8 @@ rows ``(i, j0, j1)``, horizontal ones ``(b, 3)`` rows ``(j, i0, i1)``. Integer (
 offsets keep every footprint exact: disjoint cells mean disjoint pixels.
 
 Charts, in the order given (largest first), are placed on the occupancy grid (`Atlas`)
-over their orientations (4 turns by 90 degrees, `turned_runs`; 8 for charts above 0.1% of
-the atlas, also turned by 45 degrees) and column offsets (a stride of ``w // _STRIDE``,
+over their orientations (4 turns by 90 degrees, `turned_runs`; more for charts above 0.1% of
+the atlas when `footprint.VARIANTS` has extra angles) and column offsets (a stride of ``w // _STRIDE``,
 then refined), each at the lowest free row offset, holes under earlier charts included;
 the candidate whose centre of mass (row offset plus the footprint's mean row,
 `key_height`) is lowest wins (gravity: it sinks into holes; the lowest top instead left

@@ -34,7 +34,7 @@ import math
 
 import numpy as np
 
-from ...errors import InputError, ProcessingError
+from ...errors import InputError, ProcessingError, TexelDensityError
 from . import grid, rows, skyline
 from .footprint import TURN_AREA, Charts, chart_arrays
 
@@ -205,6 +205,10 @@ def pack_chart_arrays(charts, resolution=2048, padding=4, texels_per_unit=None, 
         s = float(texels_per_unit)
         if not (s > 0 and math.isfinite(s)):
             raise InputError("pack_charts: texels_per_unit must be a positive number")
+        span = float(ch.variants[0][2].max()) if ch.n else 0.0
+        s_side = max(R - 2 * r - 0.5 - 1e-4, 1) / span if span > 0 else math.inf
+        if s > s_side:  # before any footprint: a chart longer than the atlas (no gigabytes)
+            _misfit(s, s_side, f"the longest chart would be {span * s:.0f} texels long", R_user, pad)
         height, best = attempt(s)
         trials = 1
         for cfg in range(1, len(CONFIGS) if strategy == "grid" else 1):  # other placements
@@ -213,11 +217,11 @@ def pack_chart_arrays(charts, resolution=2048, padding=4, texels_per_unit=None, 
             height, best = attempt(s, cfg)
             trials += 1
         if height > R:
-            need = "a chart wider than the atlas" if height == math.inf else f"{height - 2 * shift} rows"
-            raise ProcessingError(
-                f"charts do not fit into a {R_user}x{R_user} atlas at {s:g} texels per unit "
-                f"(padding {pad}): they need {need}; lower texels_per_unit or raise the resolution"
-            )
+            if height == math.inf:
+                _misfit(s, s_side, "a chart is wider than the atlas", R_user, pad)
+            # the charts' area grows with the square of the density: about sqrt(R / height) fits
+            _misfit(s, min(s_side, s * math.sqrt(R / height)), f"they need {height - 2 * shift:.0f} rows",
+                    R_user, pad)
         best_h = height
     elif strategy == "rows":
         best, best_h, trials = _search_rows(attempt, ch, R, r, *_SEARCH[strategy], size=R_user, padding=pad)
@@ -254,6 +258,13 @@ def pack_chart_arrays(charts, resolution=2048, padding=4, texels_per_unit=None, 
     UV, info = _finish(ch, s, r, R_user, dims, place, best_h, trials, shift)
     info["strategy"] = strategy
     return UV, info
+
+
+def _misfit(s, largest, reason, R, pad):
+    """Raise `TexelDensityError` for density `s` (the jobs restate it in the file's units)."""
+    raise TexelDensityError(
+        f"charts do not fit into a {R}x{R} atlas at {s:g} texels per unit (padding {pad}): {reason}; "
+        f"at most about {largest:.4g} fit: lower texels_per_unit or raise the resolution", s, largest, reason)
 
 
 def placement_order(ch, name):
