@@ -32,11 +32,8 @@ def hard_pairs(V, F, glued, hard_angle=HARD_ANGLE, groups=None):
 
     Parameters
     ----------
-    V : (n, 3) float64
-    F : (m, 3) int64
-        Consistently wound faces (per piece).
-    glued : (g, 2) int64
-        Face pairs sharing an edge.
+    V, F, glued
+        As `dual_graph`.
     hard_angle : float
         Degrees; pairs whose unit normals are more than this apart are hard (180: none).
     groups : (m,) int, optional
