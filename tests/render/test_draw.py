@@ -54,3 +54,14 @@ def test_segment_mask_of_many_long_segments_in_small_blocks(monkeypatch):
     monkeypatch.setattr(draw, "_SAMPLES", 37)  # segments split over many blocks
     for thickness in (1, 2, 3):
         assert np.array_equal(segment_mask(P0, P1, 40, 48, thickness), _sampled(P0, P1, 40, 48, thickness))
+
+
+def test_legend_captions_fit_the_strip():
+    """A caption longer than the strip at the default type size is set smaller, not cut at the
+    border: ink ends inside the strip (the chart legend of an 800 x 600 grid was clipped)."""
+    from uvtool.render.draw import legend
+
+    for width, text in ((120, "136 charts"), (60, "12345 charts"), (400, "7 charts")):
+        img = legend(200, width, [((0.0, 0.0, 1.0), text)])
+        ink = np.flatnonzero((img.sum(axis=2) < 1.5).any(axis=0))  # dark text pixels, by column
+        assert len(ink) and ink.max() < width - 1, (width, text, ink.max())

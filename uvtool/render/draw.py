@@ -126,6 +126,10 @@ def legend(height, width, entries, background=(1.0, 1.0, 1.0)):
     """A legend strip: one swatch and caption per ``(colour, text)`` entry, top to bottom."""
     img = np.ones((height, width, 3)) * np.asarray(background, dtype=np.float64)
     fs = max(9, min(height // 22, width // 6))
+    # smaller type until the longest caption fits the strip (it was cut at the image's border)
+    while fs > 8 and int(0.1 * width) + int(1.4 * fs) + max((_font(fs).getlength(str(t)) for _, t in entries),
+                                                           default=0) > 0.98 * width:
+        fs -= 1
     y = int(0.6 * fs)
     for color, text in entries:
         img[y:y + fs, int(0.1 * width):int(0.1 * width) + fs] = np.asarray(color, dtype=np.float64)
