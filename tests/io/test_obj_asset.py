@@ -194,3 +194,15 @@ def test_same_input_same_bytes(asset_file, tmp_path):
     for name in ("a.obj", "b.obj"):
         write_obj_asset(tmp_path / name, V * 2, F, UV2, F, asset, header="test")
     assert (tmp_path / "a.obj").read_bytes() == (tmp_path / "b.obj").read_bytes()
+
+
+def test_face_materials_follow_usemtl(tmp_path):
+    """Each triangle takes the last usemtl before its polygon (-1 before the first), ids in
+    order of first use; a quad's two triangles share it."""
+    p = tmp_path / "m.obj"
+    p.write_text("\n".join(["v 0 0 0", "v 1 0 0", "v 1 1 0", "v 0 1 0", "f 1 2 3", "usemtl stone", "f 1 2 3 4",
+                            "usemtl wood", "f 1 3 4", "usemtl stone", "f 2 3 4"]) + "\n")
+    asset = read_mesh(p, asset=True).asset
+    ids, names = asset.face_materials()
+    assert names == ["stone", "wood"]
+    assert ids.tolist() == [-1, 0, 0, 1, 0]

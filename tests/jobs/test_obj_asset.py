@@ -229,3 +229,17 @@ def test_other_output_formats_are_unchanged(tmp_path, capfd, ext):
     assert run(capfd, "unwrap", src, "-o", out)[0] == 0
     m = read_mesh(out)
     assert len(m.F) == 3 * 3 * 2 + 3  # triangles, as before
+
+
+def test_material_borders_are_seams(tmp_path, capfd):
+    """Three quads in a row, the last of another material: a flat strip is one chart, unless its
+    materials differ (whatever the output format); --hard-angle does not matter here."""
+    lines = [f"v {x} {y} 0" for y in (0, 1) for x in range(4)]
+    quads = ["f 1 2 6 5", "f 2 3 7 6", "f 3 4 8 7"]
+    for mats, want in ((["a", "a"], 1), (["a", "b"], 2)):
+        src = tmp_path / f"strip-{''.join(mats)}.obj"
+        src.write_text("\n".join(lines + [f"usemtl {mats[0]}"] + quads[:2] + [f"usemtl {mats[1]}", quads[2]]) + "\n")
+        for out in (tmp_path / "out.obj", tmp_path / "out.ply"):
+            rep = tmp_path / "r.json"
+            assert run(capfd, "unwrap", src, "-o", out, "--atlas", "--report", rep)[0] == 0
+            assert json.loads(rep.read_text())["charts"] == want, (mats, out.suffix)

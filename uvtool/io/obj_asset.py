@@ -117,6 +117,26 @@ class ObjAsset:
         """(P,) int64: the number of corners of each polygon."""
         return np.diff(self.corner_start)
 
+    def face_materials(self):
+        """The material of each triangle: (m,) int64 ids (-1 before any ``usemtl``), and the names.
+
+        Ids number the names in order of first use; a triangle takes the last ``usemtl`` before
+        its polygon's ``f`` statement (an atlas cuts charts at their borders).
+        """
+        face_lines = np.flatnonzero(self.kind == LINE_F)
+        use = [k for k in np.flatnonzero(self.kind == LINE_OTHER)
+               if self.lines[k].split(None, 1)[:1] == ["usemtl"]]
+        names, ids = [], []
+        for k in use:
+            parts = self.lines[k].split(None, 1)
+            name = parts[1].strip() if len(parts) > 1 else ""
+            if name not in names:
+                names.append(name)
+            ids.append(names.index(name))
+        last = np.searchsorted(np.asarray(use, dtype=np.int64), face_lines) - 1  # the usemtl before each f
+        poly = np.where(last >= 0, np.asarray(ids + [-1], dtype=np.int64)[last], -1)
+        return poly[self.face_polygon], names
+
 
 def write_obj_asset(path, V, F, UV, FUV, asset, face_ids=None, header=None):
     """Write `asset` back with positions `V` and texture coordinates `UV`/`FUV`, keeping the rest.

@@ -19,7 +19,7 @@ from ..param.fit import fit_unit_square, orient_positive
 from ..processes import release_memory
 from ..topology import check_disk
 from ..topology.repair import CleanMesh, clean_mesh, normalize_positions, restore_faces
-from .outputs import keeps_asset, write_mesh_output
+from .outputs import write_mesh_output
 from .report import Clock, check_outputs, file_header, finish, header, jsonable, transactional
 
 
@@ -135,7 +135,7 @@ def disk_layout(clean, disk, method, options, resolution, padding, texels_per_un
 
 
 def atlas_layout(clean, method, options, max_stretch, max_charts, resolution, padding, texels_per_unit,
-                 clock=None, progress=None, hard_angle=None):
+                 clock=None, progress=None, hard_angle=None, groups=None):
     """Segment, flatten each chart with `method` and pack (`uvtool.atlas.build_atlas`)."""
     from ..atlas import CHART_OPTIONS, build_atlas
 
@@ -143,7 +143,7 @@ def atlas_layout(clean, method, options, max_stretch, max_charts, resolution, pa
     opts = dict(CHART_OPTIONS.get(method, {}), **options)
     at = build_atlas(clean.V, clean.F, method=method, max_stretch=max_stretch, max_charts=max_charts,
                      resolution=resolution, padding=padding, texels_per_unit=texels_per_unit,
-                     flatten_options=opts, clock=clock, progress=progress,
+                     flatten_options=opts, clock=clock, progress=progress, groups=groups,
                      **({} if hard_angle is None else {"hard_angle": hard_angle}))
     pieces = at.segmentation.pieces
     topo = {"pieces": int(pieces.labels.max() + 1) if len(pieces.labels) else 0,
@@ -222,7 +222,8 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
     max_stretch = MAX_STRETCH if max_stretch is None else float(max_stretch)
     hard_angle = HARD_ANGLE if hard_angle is None else float(hard_angle)
     clock = Clock()
-    mesh = read_mesh(inp, asset=keeps_asset(out))
+    # (an OBJ's asset also for other outputs: its materials are chart borders)
+    mesh = read_mesh(inp, asset=True)
     clock.lap("read")
     # compute on a centred, unit-size copy: robust for any coordinate range
     Vn, _, extent = normalize_positions(mesh.V, inp)
@@ -258,7 +259,8 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
             options = {k: v for k, v in options.items() if k in METHODS[CHART_METHOD].options}
         if lay is None:
             lay = atlas_layout(clean, method or CHART_METHOD, options, max_stretch, max_charts, resolution, padding,
-                               tpu, clock=clock, progress=progress, hard_angle=hard_angle)
+                               tpu, clock=clock, progress=progress, hard_angle=hard_angle,
+                               groups=_material_groups(mesh, clean))
             kept = lay.method_info["splits"].get("stretch_kept", 0)
             if kept:
                 notes.append(f"{kept} charts of fewer than {MIN_STRETCH_SPLIT} faces on pieces of more than "
@@ -318,3 +320,11 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
         method_info=jsonable(lay.method_info), images=jsonable(images))
     return finish(rep, clock, report)
 
+
+def _material_groups(mesh, clean):
+    """The material of each face of `clean` when the file names two or more (OBJ ``usemtl``,
+    read with the asset), else None: an atlas puts material borders on seams."""
+    if mesh.asset is None or not hasattr(mesh.asset, "face_materials"):
+        return None
+    ids, names = mesh.asset.face_materials()
+    return ids[clean.face_ids] if len(names) > 1 else None
