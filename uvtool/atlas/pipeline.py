@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..geometry.measures import signed_doublearea_2d
+from ..geometry.measures import doublearea, signed_doublearea_2d
 from ..param import get_method
 from ..param.projection import nearly_planar
 from ..processes import die_with_parent, release_memory
@@ -43,6 +43,10 @@ PLANAR_TILT = 1e-4
 #: 63% -> 73% of them at least xatlas's utilization, benchmarks/assets.py)
 MIN_COMPACTNESS = 0.65
 MIN_SHAPE_SPLIT = 4
+#: ... and only charts of more than this share of the mesh's area: the space around small ones
+#: is small, and thin curved parts (chair legs, cables) would be cut into hundreds of pieces
+#: (971 charts on the shared chair without it, 841 of them shape splits)
+MIN_SHAPE_SHARE = 0.02
 #: Charts of large pieces (segmented coarse-to-fine) with fewer faces are not split for
 #: stretch (only where a guarantee fails): on rough or noisy scans the stretch is in every
 #: small patch, and more charts would not lower it. The report counts them (``stretch_kept``).
@@ -430,6 +434,8 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
             else:
                 todo.extend((faces[p], None if chart is None else ("coarse",) + chart) for p, chart in parts)
         charts = []
+        face_area = doublearea(Vp, Fp)
+        total_area = face_area.sum()
         reasons = {"not_disk": 0, "solver": 0, "flipped": 0, "overlap": 0, "stretch": 0, "stretch_kept": 0,
                    "shape": 0}
         done_faces = len(bulk.faces)
@@ -456,7 +462,7 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
                 status = "ok"
                 reasons["stretch_kept"] += 1
             if (status == "ok" and len(faces) >= MIN_SHAPE_SPLIT and bound < np.inf and fine[pieces.labels[faces[0]]]
-                    and compactness(UV, Fd) < MIN_COMPACTNESS):
+                    and face_area[faces].sum() > MIN_SHAPE_SHARE * total_area and compactness(UV, Fd) < MIN_COMPACTNESS):
                 status = "shape"  # a bent strip, a crescent, a star: it packs badly
             if status == "ok":
                 charts.append(Chart(faces, verts, Fd, UV, stretch))
