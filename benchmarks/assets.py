@@ -132,7 +132,7 @@ def _weld(V, F):
 
 def measures(V, F, UV, FUV):
     """The per-output figures of the table (see the module docstring), from arrays."""
-    from uvtool.geometry.hull import convex_hull_2d
+    from uvtool.geometry.hull import convex_hull_2d, polygon_area
     from uvtool.geometry.measures import doublearea, face_normals, signed_doublearea_2d
     from uvtool.metrics.atlas import chart_labels
     from uvtool.metrics.distortion import face_singular_values
@@ -192,9 +192,7 @@ def measures(V, F, UV, FUV):
             Hc = Q[convex_hull_2d(Q)]
         except ValueError:  # no area (a degenerate chart)
             continue
-        if len(Hc) >= 3:
-            x, y = Hc[:, 0], Hc[:, 1]
-            hull_area[c] = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+        hull_area[c] = polygon_area(Hc)
     chart_uv = np.bincount(labels, auv * ok3, nc)
     w = hull_area > 0
     compact = float(np.sum(chart_uv[w]) / np.sum(hull_area[w])) if w.any() else 1.0

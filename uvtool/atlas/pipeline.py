@@ -26,7 +26,7 @@ from . import coarse as _coarse
 from .charts import disk_faces, flatten_chart, local_mesh, triangle_charts
 from .coarse import COARSE_ABOVE, coarse_parts, interpolate_map, simplify
 from .preprocess import manifold_pieces, weld_coincident
-from .segment import HARD_ANGLE, bisect, dual_graph, feature_regions, hard_pairs, quad_partners
+from .segment import HARD_ANGLE, bisect, dual_graph, feature_regions, hard_pairs, pair_cosines, quad_partners
 
 #: Default bound on each chart's Sander L2 stretch.
 MAX_STRETCH = 1.05
@@ -374,7 +374,8 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
     bulk = [single_triangle_charts(Vp, Fp, np.flatnonzero(alone))]
     # so are small pieces whose glued pairs form a tree (strips, quads): unfolded in bulk
     pairs = np.bincount(pieces.labels[pieces.glued[:, 0]], minlength=len(sizes)) if len(pieces.glued) else 0
-    hard = hard_pairs(Vp, Fp, pieces.glued, hard_angle, groups)
+    cos = pair_cosines(Vp, Fp, pieces.glued) if len(pieces.glued) else np.zeros(0)  # (one normal pass for all)
+    hard = hard_pairs(Vp, Fp, pieces.glued, hard_angle, groups, cos=cos)
     # pieces cut at hard edges, whose charts all meet the stretch bound: all but the large ones
     # (scans: their sharp edges and small stretched patches are noise, `MIN_STRETCH_SPLIT`)
     fine = sizes <= COARSE_ABOVE if coarse else np.full(len(sizes), strict)
@@ -403,8 +404,8 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
                 ex = pool.executor(len(faces), shared=not own_pool)
                 args = (Vp[verts], Fl, _coarse.COARSE_FACES)
                 simplified[i] = (verts, Fl, simplify(*args) if ex is None else ex.submit(simplify, *args))
-        W = dual_graph(Vp, Fp, pieces.glued)
-        partner = quad_partners(Vp, Fp, pieces.glued, pieces.glued_edge)
+        W = dual_graph(Vp, Fp, pieces.glued, cos=cos)
+        partner = quad_partners(Vp, Fp, pieces.glued, pieces.glued_edge, cos=cos)
         if hard.any():
             # pieces with hard edges become their regions (none of them is large: `simplified`
             # is re-keyed to the new positions of the large pieces)
@@ -498,14 +499,13 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
 def compactness(UV, F):
     """A chart's UV area over its convex hull's: 1 for convex charts, small for bent ones."""
     from ..geometry.hull import convex_hull_2d
+    from ..geometry.hull import polygon_area
 
     area = 0.5 * abs(signed_doublearea_2d(UV, F).sum())
     try:
-        H = UV[convex_hull_2d(UV)]
+        hull = polygon_area(UV[convex_hull_2d(UV)])
     except ValueError:  # no area
         return 1.0
-    x, y = H[:, 0], H[:, 1]
-    hull = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
     return float(area / hull) if hull > 0 else 1.0
 
 

@@ -27,7 +27,13 @@ CREASE_WEIGHT = 8.0
 HARD_ANGLE = 60.0
 
 
-def hard_pairs(V, F, glued, hard_angle=HARD_ANGLE, groups=None):
+def pair_cosines(V, F, glued):
+    """Cosine of the angle between the unit normals of each glued pair: (g,) float64 in [-1, 1]."""
+    N = face_normals(V, F)
+    return np.clip(np.sum(N[glued[:, 0]] * N[glued[:, 1]], axis=1), -1.0, 1.0)
+
+
+def hard_pairs(V, F, glued, hard_angle=HARD_ANGLE, groups=None, cos=None):
     """Which glued face pairs are cut by a hard edge.
 
     Parameters
@@ -38,6 +44,8 @@ def hard_pairs(V, F, glued, hard_angle=HARD_ANGLE, groups=None):
         Degrees; pairs whose unit normals are more than this apart are hard (180: none).
     groups : (m,) int, optional
         A group per face (material, OBJ group): pairs of different groups are hard.
+    cos : (g,) float64, optional
+        `pair_cosines`, if already known.
 
     Returns
     -------
@@ -45,13 +53,14 @@ def hard_pairs(V, F, glued, hard_angle=HARD_ANGLE, groups=None):
     """
     if len(glued) == 0:
         return np.zeros(0, dtype=bool)
-    N = face_normals(V, F)
-    f, g = glued[:, 0], glued[:, 1]
-    cos = np.sum(N[f] * N[g], axis=1)
-    hard = cos < np.cos(np.radians(min(float(hard_angle), 180.0))) if hard_angle < 180 else np.zeros(len(f), bool)
+    if hard_angle >= 180:
+        hard = np.zeros(len(glued), dtype=bool)
+    else:
+        cos = pair_cosines(V, F, glued) if cos is None else cos
+        hard = cos < np.cos(np.radians(float(hard_angle)))
     if groups is not None:
         groups = np.asarray(groups)
-        hard |= groups[f] != groups[g]
+        hard |= groups[glued[:, 0]] != groups[glued[:, 1]]
     return hard
 
 
@@ -119,7 +128,7 @@ def _split_at_pairs(W, faces, pairs, partner=None):
     return sorted(done, key=lambda a: a[0])
 
 
-def dual_graph(V, F, glued, crease_weight=CREASE_WEIGHT):
+def dual_graph(V, F, glued, crease_weight=CREASE_WEIGHT, cos=None):
     """Weighted dual graph of glued face pairs.
 
     Parameters
@@ -129,6 +138,8 @@ def dual_graph(V, F, glued, crease_weight=CREASE_WEIGHT):
         Consistently wound faces (per piece).
     glued : (g, 2) int64
         Face pairs sharing an edge.
+    cos : (g,) float64, optional
+        `pair_cosines`, if already known.
 
     Returns
     -------
@@ -140,10 +151,9 @@ def dual_graph(V, F, glued, crease_weight=CREASE_WEIGHT):
     if len(glued) == 0:
         return sp.csr_matrix((m, m))
     C = V[F].mean(axis=1)
-    N = face_normals(V, F)
     f, g = glued[:, 0], glued[:, 1]
     d = np.linalg.norm(C[f] - C[g], axis=1)
-    cos = np.clip(np.sum(N[f] * N[g], axis=1), -1.0, 1.0)
+    cos = pair_cosines(V, F, glued) if cos is None else cos
     w = np.maximum(d, 1e-12) * (1.0 + crease_weight * (1.0 - cos))
     W = sp.coo_matrix((w, (f, g)), shape=(m, m))
     return (W + W.T).tocsr()
@@ -153,7 +163,7 @@ def dual_graph(V, F, glued, crease_weight=CREASE_WEIGHT):
 QUAD_TOLERANCE = 1.0
 
 
-def quad_diagonals(V, F, glued, glued_edge):
+def quad_diagonals(V, F, glued, glued_edge, cos=None):
     """Glued pairs that are the two triangles of a planar quad, split along its diagonal.
 
     The shared edge is the strictly longest edge of both triangles (by more than 1e-6, so
@@ -162,13 +172,14 @@ def quad_diagonals(V, F, glued, glued_edge):
     CAD and low-poly models look (a mesh of a quad's triangles carries no other trace of
     the quad).
 
+    `cos`: `pair_cosines`, if already known.
+
     Returns
     -------
     (g,) bool
     """
     f, g = glued[:, 0], glued[:, 1]
-    N = face_normals(V, F)
-    cos = np.sum(N[f] * N[g], axis=1)
+    cos = pair_cosines(V, F, glued) if cos is None else cos
     E = np.sort(np.linalg.norm(V[np.roll(F, -1, axis=1)] - V[F], axis=2), axis=1)
     shared = np.linalg.norm(V[glued_edge[:, 0]] - V[glued_edge[:, 1]], axis=1)
     tie = 1.0 - 1e-9
@@ -249,11 +260,11 @@ def _whole_quads(sub, faces, side, partner, seeds):
     return new
 
 
-def quad_partners(V, F, glued, glued_edge):
+def quad_partners(V, F, glued, glued_edge, cos=None):
     """The other triangle of each face's planar quad, or -1: (m,) int64 (`quad_diagonals`)."""
     partner = np.full(len(F), -1, dtype=np.int64)
     if len(glued):
-        q = glued[quad_diagonals(V, F, glued, glued_edge)]
+        q = glued[quad_diagonals(V, F, glued, glued_edge, cos)]
         partner[q[:, 0]], partner[q[:, 1]] = q[:, 1], q[:, 0]
     return partner
 

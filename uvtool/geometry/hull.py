@@ -72,3 +72,9 @@ def _candidates(P):
         scale = abs(b[0] - a[0]) + abs(b[1] - a[1])
         inside &= cross > 1e-12 * scale * (np.abs(P).max() + 1.0)
     return np.flatnonzero(~inside)
+
+
+def polygon_area(P):
+    """Unsigned area of a simple polygon (shoelace), vertices (h, 2) in order."""
+    x, y = P[:, 0], P[:, 1]
+    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))

@@ -137,14 +137,14 @@ def disk_layout(clean, disk, method, options, resolution, padding, texels_per_un
 def atlas_layout(clean, method, options, max_stretch, max_charts, resolution, padding, texels_per_unit,
                  clock=None, progress=None, hard_angle=None, groups=None):
     """Segment, flatten each chart with `method` and pack (`uvtool.atlas.build_atlas`)."""
-    from ..atlas import CHART_OPTIONS, build_atlas
+    from ..atlas import CHART_OPTIONS, HARD_ANGLE, build_atlas
 
     METHODS.check_options(method, options)
     opts = dict(CHART_OPTIONS.get(method, {}), **options)
     at = build_atlas(clean.V, clean.F, method=method, max_stretch=max_stretch, max_charts=max_charts,
                      resolution=resolution, padding=padding, texels_per_unit=texels_per_unit,
                      flatten_options=opts, clock=clock, progress=progress, groups=groups,
-                     **({} if hard_angle is None else {"hard_angle": hard_angle}))
+                     hard_angle=HARD_ANGLE if hard_angle is None else hard_angle)
     pieces = at.segmentation.pieces
     topo = {"pieces": int(pieces.labels.max() + 1) if len(pieces.labels) else 0,
             "nonmanifold_edges_cut": pieces.nonmanifold_edges, "vertices_split": pieces.split_vertices}
@@ -324,7 +324,7 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
 def _material_groups(mesh, clean):
     """The material of each face of `clean` when the file names two or more (OBJ ``usemtl``,
     read with the asset), else None: an atlas puts material borders on seams."""
-    if mesh.asset is None or not hasattr(mesh.asset, "face_materials"):
+    if mesh.asset is None:
         return None
     ids, names = mesh.asset.face_materials()
     return ids[clean.face_ids] if len(names) > 1 else None

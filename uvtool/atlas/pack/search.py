@@ -321,7 +321,7 @@ def _scale_bound(attempt, ch, R, r, size, padding):
 
 
 def _search_scale(attempt, ch, R, r, fill, max_trials, tol, size=None, extra=0, padding=None, start=None,
-                  cfg=0, trials=None):
+                  trials=None):
     """Largest scale found whose packing fits: rescale by the height model, then bisect.
 
     The first scale fills the share `fill` of the atlas with chart area; a fit grows the
@@ -330,9 +330,9 @@ def _search_scale(attempt, ch, R, r, fill, max_trials, tol, size=None, extra=0, 
     fraction placed); once a fit and a failure bracket it, geometric bisection until they
     are within `tol`. At most `max_trials` scales once one fits. `size` and `padding` are
     the atlas side and the padding asked for, as the error messages report them (``2 r``
-    is the padding rounded up to even). `start`, `cfg`: the first scale and the placement
-    configuration instead (a coarse search's); `trials`: a `_Trials` to fill (its best
-    configuration is then known to the caller).
+    is the padding rounded up to even). `start`: the first scale instead (a coarse
+    search's); `trials`: a `_Trials` to fill, with its configuration and any best fit so far
+    (the caller then knows the winning configuration).
     """
     s_max, only_points = _scale_bound(attempt, ch, R, r, size, padding)
     if only_points:
@@ -343,7 +343,7 @@ def _search_scale(attempt, ch, R, r, fill, max_trials, tol, size=None, extra=0, 
         s = s_max  # one chart fits at the largest scale its longest side allows: one trial
     elif start is not None:
         s = min(s_max, start)
-    t = _Trials(attempt, R, cfg) if trials is None else trials
+    t = _Trials(attempt, R) if trials is None else trials
     while t.n < max_trials or (t.best is None and t.n < 60):
         h = t.run(s)
         if t.best is not None and t.fail_s / t.best_s < tol:
@@ -362,7 +362,7 @@ def _search_scale(attempt, ch, R, r, fill, max_trials, tol, size=None, extra=0, 
     # polish: the other placement configurations, each at a scale POLISH_STEP above the
     # best fit (packing is not monotone in the scale: a slightly larger one may fit); a
     # configuration is not tried again at or above a scale where it failed
-    failed = {cfg: t.fail_s}  # least failing scale of each configuration
+    failed = {t.cfg: t.fail_s}  # least failing scale of each configuration
     for i in range(extra):
         if t.best_s >= s_max:
             break
