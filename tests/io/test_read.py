@@ -90,8 +90,8 @@ def test_obj_line_continuation_and_polygons(tmp_path):
 
 
 def test_ply_atlas_uvs_read_back_per_corner_with_charts(tmp_path):
-    """A PLY atlas stores UVs per face corner (`texcoord`): reading it back gives the same
-    corner UVs as the OBJ and the same charts (corners of one vertex with one UV share it)."""
+    """A PLY atlas stores UVs per vertex, its vertices split at seams after the file's own:
+    reading it back gives the same corner positions and UVs as the OBJ and the same charts."""
     from uvtool.cli.main import main
     from uvtool.metrics.atlas import chart_labels
 
@@ -100,8 +100,9 @@ def test_ply_atlas_uvs_read_back_per_corner_with_charts(tmp_path):
     assert main(["unwrap", str(src), "-o", str(obj)]) == 0
     assert main(["unwrap", str(src), "-o", str(ply)]) == 0
     a, b = read_mesh(obj, with_uv=True), read_mesh(ply, with_uv=True)
-    assert np.array_equal(a.F, b.F)
-    assert np.allclose(a.UV[a.FUV], b.UV[b.FUV], atol=1e-6)  # float32 in the PLY
+    assert len(b.V) > len(a.V) and np.array_equal(b.V[:len(a.V)], a.V)
+    assert np.array_equal(b.V[b.F], a.V[a.F])
+    assert np.allclose(a.UV[a.FUV], b.UV[b.FUV], atol=1e-12)
     la, lb = chart_labels(a.FUV), chart_labels(b.FUV)
     assert la.max() > 0 and np.array_equal(la, lb)
 

@@ -31,10 +31,15 @@ def test_ply_roundtrip_per_vertex_and_per_corner(tmp_path):
     write_ply(p, V, F, UV)
     m = read_mesh(p, with_uv=True)
     assert np.array_equal(m.V, V) and np.array_equal(m.F, F) and np.allclose(m.UV, UV)
+    # a seam on every edge: each corner its own UV, so every vertex is split per corner; the
+    # file's vertices come first, in order, and every reader sees per-vertex s, t
     FUV = np.arange(3 * len(F)).reshape(-1, 3)
-    write_ply(tmp_path / "b.ply", V, F, UV[F].reshape(-1, 2), FUV)
-    raw = trimesh.exchange.ply.load_ply(open(tmp_path / "b.ply", "rb"), prefer_color=None)
-    assert raw["vertices"].shape == V.shape
+    corner = UV[F].reshape(-1, 2) + np.arange(3 * len(F))[:, None] * 1e-3
+    notes = write_ply(tmp_path / "b.ply", V, F, corner, FUV)
+    tm = trimesh.load(tmp_path / "b.ply", process=False)
+    Vb, Fb, UVb = np.asarray(tm.vertices), np.asarray(tm.faces), np.asarray(tm.visual.uv)
+    assert len(Vb) == 3 * len(F) and np.array_equal(Vb[:len(V)], V) and notes
+    assert np.array_equal(Vb[Fb], V[F]) and np.allclose(UVb[Fb], corner[FUV])
 
 
 def test_atomic_write_leaves_nothing_on_failure(tmp_path):

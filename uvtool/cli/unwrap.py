@@ -38,6 +38,12 @@ log = logging.getLogger("uvtool")
                    "[default: circle].")
 @click.option("--iterations", type=click.IntRange(1, 10000), default=None,
               help="Maximum iterations of iterative methods (arap, slim, scp).")
+@click.option("--uv-channel", type=click.IntRange(0, 1), default=0, show_default=True,
+              help="glTF in, GLB out: the texture coordinate set the atlas goes to; 1 writes TEXCOORD_1 "
+                   "(lightmaps) and keeps TEXCOORD_0.")
+@click.option("--checker", is_flag=True,
+              help="glTF in, GLB out: give the unwrapped primitives a checker material (the input's "
+                   "materials stay in the file). A GLB from another format always has one.")
 @click.option("--chart-ids", type=click.Path(dir_okay=False), default=None, metavar="TXT",
               help="Also write the chart id of every output face, one per line.")
 @click.option("--layout", type=click.Path(dir_okay=False), default=None, metavar="IMAGE",
@@ -50,12 +56,16 @@ log = logging.getLogger("uvtool")
 @JSON
 @verbosity
 def unwrap(input_path, output, method, atlas, max_stretch, hard_angle, max_charts, resolution, padding,
-           texels_per_unit, boundary, iterations, chart_ids, layout, heatmap, image_size, report, as_json):
+           texels_per_unit, boundary, iterations, uv_channel, checker, chart_ids, layout, heatmap, image_size, report,
+           as_json):
     """Flatten any mesh into [0,1]^2: one chart for a disk, else a packed atlas.
 
-    The output keeps the input's vertices exactly (order, count, values); UVs
-    are written as vt with f v/vt (OBJ), per-corner texture coordinates (PLY),
-    or a GLB with an embedded checker texture for a quick look. Every atlas is
+    The output keeps the input's vertices exactly (order, values); UVs are
+    written as vt with f v/vt (OBJ, which keeps the rest of an OBJ input),
+    per-vertex s, t (PLY, vertices split at seams after the file's own), or
+    TEXCOORD_0 of a GLB (a glTF input's scene kept whole, vertices split at
+    seams after each primitive's own; from other formats with a checker
+    texture for a quick look). Every atlas is
     checked: no flipped triangle, no mirrored chart, no overlap at pixel level
     (with the padding), all UVs in [0,1]^2.
     """
@@ -66,7 +76,7 @@ def unwrap(input_path, output, method, atlas, max_stretch, hard_angle, max_chart
                           report=report, atlas=atlas, max_stretch=max_stretch, hard_angle=hard_angle,
                           max_charts=max_charts,
                           resolution=resolution, padding=padding, texels_per_unit=texels_per_unit,
-                          chart_ids=chart_ids, layout=layout, heatmap=heatmap, image_size=image_size,
+                          uv_channel=uv_channel, checker=checker, chart_ids=chart_ids, layout=layout, heatmap=heatmap, image_size=image_size,
                           progress=progress)
     for r in rep["repairs"]:
         log.warning("%s: repaired: %s (%d)", input_path, r["detail"], r["count"])

@@ -1,7 +1,7 @@
 """Binary glTF 2.0 (.glb) output of a UV-mapped mesh with an embedded texture, written by hand.
 
-glTF stores one UV per vertex, so vertices are split per distinct (vertex, UV
-index) corner pair. glTF's texture origin is the top-left corner of the image
+glTF stores one UV per vertex, so vertices are split where their corners' UVs differ: the
+input's vertices first, in order, then the copies (`uvtool.io.seams.split_at_seams`). glTF's texture origin is the top-left corner of the image
 (its v axis points down), so TEXCOORD_0 holds ``(u, 1 - v)``: a texture array
 whose row 0 is the top of the image then shows as it does with the OBJ/OpenGL
 convention (v up) used everywhere else in uvtool.
@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import InputError
 from .atomic import atomic_write
+from .seams import split_at_seams
 
 # glTF constants
 _FLOAT, _UINT = 5126, 5125
@@ -30,16 +31,6 @@ def _png(image):
     buf = io.BytesIO()
     Image.fromarray(image).save(buf, format="PNG")
     return buf.getvalue()
-
-
-def _split_corners(F, FUV, k):
-    """Vertices of the split mesh, one per distinct (vertex, UV index) pair, sorted by that pair.
-
-    Returns the vertex and UV index of each new vertex and the new faces (m, 3).
-    """
-    key = F.ravel() * k + FUV.ravel()
-    uniq, inv = np.unique(key, return_inverse=True)
-    return uniq // k, uniq % k, inv.reshape(F.shape)
 
 
 def _pad(b, fill=b"\x00"):
@@ -78,10 +69,11 @@ def write_glb(path, V, F, UV, FUV=None, texture=None):
     if texture.dtype != np.uint8 or texture.ndim not in (2, 3) or (texture.ndim == 3 and texture.shape[2] not in (3, 4)):
         raise InputError("texture must be a uint8 (h, w), (h, w, 3) or (h, w, 4) array", path)
 
-    vi, ti, faces = _split_corners(F, FUV, len(UV))
+    vi, ti, faces = split_at_seams(F, FUV, len(V))
     if len(vi) >= 2 ** 32:
         raise InputError("too many vertices for a uint32 index buffer", path)
     pos = V[vi].astype("<f4")
+    ti = np.maximum(ti, 0)  # (vertices no face uses: any UV)
     tex = np.column_stack([UV[ti, 0], 1.0 - UV[ti, 1]]).astype("<f4")  # glTF v points down
     idx = faces.astype("<u4")
     blobs = [pos.tobytes(), tex.tobytes(), idx.tobytes(), _png(np.ascontiguousarray(texture))]

@@ -8,6 +8,7 @@ import numpy as np
 
 from ..errors import InputError
 from .formats import MESH_READERS, extension
+from .gltf import read_gltf_asset
 from .obj import read_obj, read_obj_asset
 from .off import read_off
 
@@ -86,7 +87,9 @@ def read_mesh(path, with_uv=False, asset=False):
 
     OBJ is parsed by `uvtool.io.obj` (trimesh splits OBJs per material, which
     reorders and duplicates vertices), OFF by `uvtool.io.off` (which holds the body to
-    the header's counts); the other formats go through trimesh with ``process=False``.
+    the header's counts), glTF by `uvtool.io.gltf` (every mesh once, in world coordinates,
+    vertex data block after block as stored); the other formats go through trimesh with
+    ``process=False``.
 
     Parameters
     ----------
@@ -95,9 +98,9 @@ def read_mesh(path, with_uv=False, asset=False):
     with_uv : bool
         Also read texture coordinates (per corner, so seams are kept).
     asset : bool
-        For an OBJ, also keep the rest of the file in ``MeshData.asset``
-        (`uvtool.io.obj.read_obj_asset`; V, F, UV and FUV are the same either way). Other
-        formats ignore it.
+        For an OBJ or glTF, also keep the rest of the file in ``MeshData.asset``
+        (`uvtool.io.obj_asset.ObjAsset`, `uvtool.io.gltf.GltfAsset`; V, F, UV and FUV are
+        the same either way). Other formats ignore it.
 
     Returns
     -------
@@ -118,6 +121,10 @@ def read_mesh(path, with_uv=False, asset=False):
         mesh = None
     elif file_type == "off":
         V, F = read_off(path)
+        mesh = None
+    elif file_type in ("glb", "gltf"):
+        V, F, gltf_uv, scene = read_gltf_asset(path)
+        kept = [scene] if asset else None
         mesh = None
     else:
         # fix_texture=False: trimesh's PLY reader would otherwise drop unreferenced
@@ -141,6 +148,9 @@ def read_mesh(path, with_uv=False, asset=False):
     if with_uv:
         if file_type == "obj":
             data.UV, data.FUV = UV, FUV
+        elif file_type in ("glb", "gltf"):
+            if gltf_uv is not None:
+                data.UV, data.FUV = gltf_uv, data.F.copy()
         else:
             corner = _ply_corner_uvs(mesh, len(F)) if file_type == "ply" else None
             uv = getattr(mesh.visual, "uv", None)

@@ -6,6 +6,7 @@ import numpy as np
 
 from ..errors import InputError
 from .atomic import atomic_write
+from .seams import split_at_seams
 
 
 #: lines formatted per `%` operation: one format string over a block of rows is about twice as
@@ -70,40 +71,47 @@ def write_obj(path, V, F, UV=None, FUV=None, header=None):
 
 
 def write_ply(path, V, F, UV=None, FUV=None):
-    """Write a binary little-endian PLY with texture coordinates.
+    """Write a binary little-endian PLY with texture coordinates as vertex properties ``s, t``.
 
-    Without seams (``FUV`` is None or equal to F) the UVs are vertex properties
-    ``s, t``; with seams each face carries a ``texcoord`` list of six floats (the
-    per-corner convention MeshLab reads).
+    With seams (``FUV`` not equal to F) the vertices are split where their corners' UVs differ
+    (`uvtool.io.seams.split_at_seams`): the file's vertices first, in order, then the copies, so
+    that Blender, MeshLab and trimesh, which read per-vertex ``s, t``, all see the atlas.
+
+    Returns
+    -------
+    notes : list of str
+        The vertices added, if any.
     """
     V = np.asarray(V, dtype=np.float64)
     F = np.asarray(F, dtype=np.int64)
-    per_vertex = UV is not None and (FUV is None or np.array_equal(FUV, F))
-    per_corner = UV is not None and not per_vertex
-    vdt = [("x", "<f8"), ("y", "<f8"), ("z", "<f8")] + ([("s", "<f8"), ("t", "<f8")] if per_vertex else [])
+    notes = []
+    if UV is not None:
+        UV = np.asarray(UV, dtype=np.float64)
+        if FUV is not None and not np.array_equal(FUV, F):
+            src, uv, F = split_at_seams(F, FUV, len(V))
+            UV = np.where((uv >= 0)[:, None], UV[np.maximum(uv, 0)], 0.0)
+            if len(src) > len(V):
+                notes.append(f"PLY: {len(src) - len(V)} vertices added at UV seams (after the file's "
+                             f"{len(V)}, whose order is kept)")
+            V = V[src]
+    vdt = [("x", "<f8"), ("y", "<f8"), ("z", "<f8")] + ([("s", "<f8"), ("t", "<f8")] if UV is not None else [])
     varr = np.zeros(len(V), dtype=vdt)
     varr["x"], varr["y"], varr["z"] = V[:, 0], V[:, 1], V[:, 2]
-    if per_vertex:
+    if UV is not None:
         varr["s"], varr["t"] = UV[:, 0], UV[:, 1]
-    fdt = [("n", "u1"), ("v", "<i4", 3)] + ([("m", "u1"), ("tc", "<f4", 6)] if per_corner else [])
-    farr = np.zeros(len(F), dtype=fdt)
+    farr = np.zeros(len(F), dtype=[("n", "u1"), ("v", "<i4", 3)])
     farr["n"] = 3
     farr["v"] = F
-    if per_corner:
-        farr["m"] = 6
-        farr["tc"] = np.asarray(UV)[np.asarray(FUV)].reshape(len(F), 6)
     head = ["ply", "format binary_little_endian 1.0", "comment written by uvtool",
             f"element vertex {len(V)}", "property double x", "property double y", "property double z"]
-    if per_vertex:
+    if UV is not None:
         head += ["property double s", "property double t"]
-    head += [f"element face {len(F)}", "property list uchar int vertex_indices"]
-    if per_corner:
-        head += ["property list uchar float texcoord"]
-    head += ["end_header"]
+    head += [f"element face {len(F)}", "property list uchar int vertex_indices", "end_header"]
     with atomic_write(path, "wb") as fh:
         fh.write(("\n".join(head) + "\n").encode("ascii"))
         fh.write(varr.tobytes())
         fh.write(farr.tobytes())
+    return notes
 
 
 def write_mesh(path, V, F, UV=None, FUV=None, header=None, texture=None):
@@ -111,7 +119,7 @@ def write_mesh(path, V, F, UV=None, FUV=None, header=None, texture=None):
 
     `header` (text) goes where the format has comments (OBJ); `texture` (a uint8 image) is
     embedded where the format holds one (GLB, where it is required). Formats ignore what they
-    cannot hold.
+    cannot hold. Returns the writer's notes (list of str: e.g. vertices added at seams).
     """
     from .formats import MESH_WRITERS, extension
 
@@ -121,7 +129,7 @@ def write_mesh(path, V, F, UV=None, FUV=None, header=None, texture=None):
                          path)
     entry = MESH_WRITERS[ext]
     given = {"header": header, "texture": texture}
-    return entry(path, V, F, UV, FUV, **{k: v for k, v in given.items() if k in entry.options})
+    return entry(path, V, F, UV, FUV, **{k: v for k, v in given.items() if k in entry.options}) or []
 
 
 def write_text(path, text):

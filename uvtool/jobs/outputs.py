@@ -12,39 +12,62 @@ from ..io.formats import extension
 TEXTURE_SIZE, TEXTURE_SQUARES = 1024, 16
 
 
-def keeps_asset(path):
-    """Whether an output at `path` is written through the asset of an OBJ input (an OBJ is)."""
-    return extension(path) == ".obj"
+#: output extension -> the asset kind (input format) it is written through
+_ASSET_OUTPUTS = {".obj": "ObjAsset", ".glb": "GltfAsset"}
 
 
-def write_mesh_output(path, V, F, UV=None, FUV=None, header=None, asset=None, dropped_faces=None):
+def keeps_asset(path, asset=None):
+    """Whether an output at `path` is written through an input's asset: an OBJ through an OBJ's,
+    a GLB through a glTF's (with `asset` None: whether some input's asset could be)."""
+    kind = _ASSET_OUTPUTS.get(extension(path))
+    return kind is not None and (asset is None or type(asset).__name__ == kind)
+
+
+def write_mesh_output(path, V, F, UV=None, FUV=None, header=None, asset=None, dropped_faces=None, uv_channel=0,
+                      checker=False):
     """`uvtool.io.write_mesh`, with a checker texture for formats that embed one.
 
     Parameters
     ----------
-    asset : uvtool.io.obj_asset.ObjAsset, optional
-        The input's OBJ asset: an OBJ output keeps it (`uvtool.io.obj_asset.write_obj_asset`);
-        `F` must then be the asset's triangles, in order, but for `dropped_faces`.
+    asset : uvtool.io.obj_asset.ObjAsset or uvtool.io.gltf.GltfAsset, optional
+        The input's asset: an OBJ output keeps an OBJ's (`uvtool.io.obj_asset.write_obj_asset`),
+        a GLB output a glTF's (`uvtool.io.gltf.write_gltf_asset`); `F` must then be the
+        asset's triangles, in order, but for `dropped_faces`.
     dropped_faces : (d,) int64, optional
         Asset triangles not in `F` (duplicates the repair left out).
+    uv_channel : int
+        A glTF asset's texture coordinate set the UVs go to (others: 0 only).
+    checker : bool
+        A glTF asset: also give the unwrapped primitives a checker material (an output
+        without an asset always has one where the format embeds a texture).
 
     Returns
     -------
     notes : list of str
         What the asset writer could not keep as it was (empty for other writers).
     """
-    if asset is not None and keeps_asset(path):
-        from ..io.obj_asset import write_obj_asset
+    kept = asset is not None and keeps_asset(path, asset)
+    if uv_channel and not (kept and type(asset).__name__ == "GltfAsset"):
+        from ..errors import InputError
 
+        raise InputError(f"--uv-channel {uv_channel} needs a glTF input and a .glb output", path)
+    if kept:
         ids = None
         if dropped_faces is not None and len(dropped_faces):
-            ids = np.delete(np.arange(len(asset.face_polygon)), np.asarray(dropped_faces, dtype=np.int64))
-        return write_obj_asset(path, V, F, UV, FUV, asset, face_ids=ids, header=header)
+            ids = np.delete(np.arange(len(asset.F)), np.asarray(dropped_faces, dtype=np.int64))
+        if extension(path) == ".obj":
+            from ..io.obj_asset import write_obj_asset
+
+            return write_obj_asset(path, V, F, UV, FUV, asset, face_ids=ids, header=header)
+        from ..io.gltf import write_gltf_asset
+        from ..render.layout import checker_image
+
+        image = checker_image(TEXTURE_SIZE, TEXTURE_SQUARES) if checker else None
+        return write_gltf_asset(path, V, F, UV, FUV, asset, face_ids=ids, uv_channel=uv_channel, checker=image)
     texture = None
     ext = extension(path)
     if UV is not None and ext in MESH_WRITERS and "texture" in MESH_WRITERS[ext].options:
         from ..render.layout import checker_image
 
         texture = checker_image(TEXTURE_SIZE, TEXTURE_SQUARES)
-    write_mesh(path, V, F, UV, FUV, header=header, texture=texture)
-    return []
+    return write_mesh(path, V, F, UV, FUV, header=header, texture=texture)

@@ -12,6 +12,7 @@ import numpy as np
 
 from ..errors import InputError, ProcessingError, TexelDensityError, TopologyError
 from ..io import read_mesh, write_lines
+from ..io.formats import extension
 from ..io.image import check_image_path
 from ..metrics.atlas import atlas_measures
 from ..param import METHODS
@@ -182,7 +183,8 @@ def xatlas_layout(mesh, resolution, padding, timeout, path=None):
 
 @transactional
 def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, max_stretch=None,
-                hard_angle=None, max_charts=None, resolution=2048, padding=4, texels_per_unit=None, chart_ids=None,
+                hard_angle=None, max_charts=None, resolution=2048, padding=4, texels_per_unit=None, uv_channel=0,
+                checker=False, chart_ids=None,
                 progress=None, xatlas_timeout=600, layout=None, heatmap=None, image_size=1024):
     """Run the whole unwrap job on files; returns the report dict.
 
@@ -203,6 +205,9 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
         `uvtool.atlas.CHART_METHOD` per atlas chart) or "xatlas".
     options : dict, optional
         The method's options (``boundary``, ``iterations``); one it does not take is an error.
+    uv_channel, checker
+        A glTF input written as GLB: the texture coordinate set of the atlas, and whether the
+        unwrapped primitives get a checker material (`write_mesh_output`).
     report, chart_ids, layout, heatmap : path, optional
         Also write the JSON report, the chart id of every output face, and images of the UV
         layout over the checker and over the per-face L2 stretch (``image_size`` pixels a side).
@@ -219,6 +224,8 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
         if target is not None:
             check_image_path(target)
     check_outputs(out, report, chart_ids, layout, heatmap, inputs=(inp,))
+    if uv_channel and (extension(inp) not in (".glb", ".gltf") or extension(out) != ".glb"):
+        raise InputError(f"--uv-channel {uv_channel} needs a glTF input and a .glb output", out)
     max_stretch = MAX_STRETCH if max_stretch is None else float(max_stretch)
     hard_angle = HARD_ANGLE if hard_angle is None else float(hard_angle)
     clock = Clock()
@@ -290,7 +297,8 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
         if broken:
             raise ProcessingError("internal check failed: " + ", ".join(f"{k}={guarantees[k]}" for k in broken), inp)
     notes += write_mesh_output(out, mesh.V, F_all, UV, FUV, header=file_header(f"unwrap --method {lay.method}", source=inp),
-                               asset=mesh.asset, dropped_faces=laid_out.duplicate_face_ids)
+                               asset=mesh.asset, dropped_faces=laid_out.duplicate_face_ids, uv_channel=uv_channel,
+                               checker=checker)
     if chart_ids is not None:
         write_lines(chart_ids, (np.zeros(len(F_all), dtype=np.int64) if lay.mode == "disk" else labels).tolist())
     clock.lap("write")
@@ -309,7 +317,8 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
         options={"boundary": options.get("boundary", "circle"), "iterations": options.get("iterations"),
                  "atlas": bool(atlas), "max_stretch": max_stretch, "hard_angle": hard_angle,
                  "max_charts": max_charts,
-                 "resolution": resolution, "padding": padding, "texels_per_unit": texels_per_unit},
+                 "resolution": resolution, "padding": padding, "texels_per_unit": texels_per_unit,
+                 "uv_channel": uv_channel},
         mesh={"vertices": int(len(mesh.V)), "faces": int(len(mesh.F)),
               "used_vertices": int(len(clean.V)), "used_faces": int(len(clean.F))},
         repairs=repairs, notes=notes, topology=jsonable(lay.topology),
