@@ -254,7 +254,8 @@ def _scene(tmp_path):
         acc("I0", 5123, "SCALAR", half * 3),  # 5
         acc("I1", 5123, "SCALAR", (len(T) - half) * 3),  # 6
         {"componentType": 5126, "type": "VEC3", "count": n,  # 7: sparse morph deltas, no base view
-         "min": np.minimum(sparse_val.min(0), 0).tolist(), "max": sparse_val.max(0).tolist(), "sparse": {"count": len(sparse_idx), "indices": {"bufferView": names["SI"], "componentType": 5123},
+         "min": np.minimum(sparse_val.min(0), 0).tolist(), "max": sparse_val.max(0).tolist(),
+         "sparse": {"count": len(sparse_idx), "indices": {"bufferView": names["SI"], "componentType": 5123},
                     "values": {"bufferView": names["SV"]}}},
         acc("IBM", 5126, "MAT4", 3),  # 8
         acc("t", 5126, "SCALAR", 2, min=[0.0], max=[1.0]),  # 9
@@ -360,3 +361,33 @@ def test_deformed_gltf_positions_are_written_in_mesh_coordinates(tmp_path):
     write_gltf_asset(tmp_path / "d.glb", V, m.F, None, None, m.asset)
     back = read_mesh(tmp_path / "d.glb")
     assert np.array_equal(back.F, m.F) and np.allclose(back.V, V, atol=1e-5)
+
+
+@pytest.mark.parametrize("group_by, count", [("mesh", 2), ("material", 3)])
+def test_group_by_gives_one_atlas_per_group(tmp_path, group_by, count):
+    """`--group-by`: every mesh (or material) fills its own [0, 1]^2, checked per group from the
+    file read back; together the groups overlap (they are separate atlases)."""
+    from uvtool.io import read_mesh
+    from uvtool.metrics.atlas import chart_labels
+    from uvtool.raster.coverage import atlas_pixel_report
+
+    src = _scene(tmp_path)
+    out, rep = tmp_path / "g.glb", tmp_path / "r.json"
+    unwrap([src, "-o", out, "--group-by", group_by, "--report", rep])
+    r = json.loads(rep.read_text())
+    assert len(r["groups"]) == count and r["guarantees"]["overlapping_pixels"] == 0
+    m = read_mesh(out, with_uv=True, asset=True)
+    ids = (m.asset.face_meshes() if group_by == "mesh" else m.asset.face_materials())[0]
+    assert len(np.unique(ids)) == count
+    boxes = []
+    for g in np.unique(ids):
+        F = m.F[ids == g]
+        px = atlas_pixel_report(m.UV, F, chart_labels(F), 2048, 4)
+        assert px["overlapping_pixels"] == 0 and px["out_of_bounds"] == 0
+        Q = m.UV[np.unique(F)]
+        assert (Q.max(axis=0) - Q.min(axis=0)).max() > 0.9  # each group fills its square
+        boxes.append((Q.min(axis=0), Q.max(axis=0)))
+    lo, hi = np.max([b[0] for b in boxes], axis=0), np.min([b[1] for b in boxes], axis=0)
+    assert (lo < hi).all()
+    whole = atlas_pixel_report(m.UV, m.F, ids, 2048, 4)
+    assert whole["overlapping_pixels"] > 0  # (not one atlas: the check per group is needed)

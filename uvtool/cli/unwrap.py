@@ -38,6 +38,15 @@ log = logging.getLogger("uvtool")
                    "[default: circle].")
 @click.option("--iterations", type=click.IntRange(1, 10000), default=None,
               help="Maximum iterations of iterative methods (arap, slim, scp).")
+@click.option("--lightmap", "lightmap", flag_value="corners", default=None,
+              help="Lightmap atlas: --resolution is the lightmap's (least) resolution and --padding the "
+                   "texels between charts there; every chart is moved onto that texel grid, its vertices "
+                   "on texel corners (packed with 2 more texels of padding for it).")
+@click.option("--lightmap-centres", "lightmap", flag_value="centres",
+              help="As --lightmap, the chart vertices on texel centres.")
+@click.option("--group-by", type=click.Choice(["scene", "mesh", "material"]), default="scene", show_default=True,
+              help="One atlas for the whole file, or one per glTF mesh, or one per material (glTF or OBJ "
+                   "usemtl), each filling [0,1]^2.")
 @click.option("--uv-channel", type=click.IntRange(0, 1), default=0, show_default=True,
               help="glTF in, GLB out: the texture coordinate set the atlas goes to; 1 writes TEXCOORD_1 "
                    "(lightmaps) and keeps TEXCOORD_0.")
@@ -56,8 +65,8 @@ log = logging.getLogger("uvtool")
 @JSON
 @verbosity
 def unwrap(input_path, output, method, atlas, max_stretch, hard_angle, max_charts, resolution, padding,
-           texels_per_unit, boundary, iterations, uv_channel, checker, chart_ids, layout, heatmap, image_size, report,
-           as_json):
+           texels_per_unit, boundary, iterations, lightmap, group_by, uv_channel, checker, chart_ids, layout,
+           heatmap, image_size, report, as_json):
     """Flatten any mesh into [0,1]^2: one chart for a disk, else a packed atlas.
 
     The output keeps the input's vertices exactly (order, values); UVs are
@@ -76,7 +85,8 @@ def unwrap(input_path, output, method, atlas, max_stretch, hard_angle, max_chart
                           report=report, atlas=atlas, max_stretch=max_stretch, hard_angle=hard_angle,
                           max_charts=max_charts,
                           resolution=resolution, padding=padding, texels_per_unit=texels_per_unit,
-                          uv_channel=uv_channel, checker=checker, chart_ids=chart_ids, layout=layout, heatmap=heatmap, image_size=image_size,
+                          lightmap=lightmap, group_by=group_by, uv_channel=uv_channel, checker=checker,
+                          chart_ids=chart_ids, layout=layout, heatmap=heatmap, image_size=image_size,
                           progress=progress)
     for r in rep["repairs"]:
         log.warning("%s: repaired: %s (%d)", input_path, r["detail"], r["count"])

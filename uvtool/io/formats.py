@@ -14,7 +14,8 @@ MESH_READERS = {".obj": "obj", ".ply": "ply", ".off": "off", ".stl": "stl", ".gl
 MESH_WRITERS = Registry("mesh output format", [
     Entry(".obj", "uvtool.io.write:write_obj", "Wavefront OBJ: v as read, vt, f v/vt (from an OBJ: the rest of the file kept)", ("header",)),
     Entry(".ply", "uvtool.io.write:write_ply", "binary PLY: s, t per vertex (split at seams)"),
-    Entry(".glb", "uvtool.io.glb:write_glb", "binary glTF 2.0 (from a glTF: its whole scene; else with an embedded texture)", ("texture",)),
+    Entry(".glb", "uvtool.io.glb:write_glb", "binary glTF 2.0 (from a glTF: its whole scene; else with an embedded "
+                                             "texture)", ("texture",)),
 ])
 
 #: extension -> 8-bit (True) or float (False) image

@@ -124,6 +124,14 @@ class GltfAsset:
         names = [(mats[i].get("name") or f"material {i}") if i >= 0 else "(none)" for i in used]
         return np.searchsorted(used, ids), names
 
+    def face_meshes(self):
+        """glTF mesh index of every triangle and the names of all meshes (`--group-by mesh`)."""
+        ids = np.zeros(len(self.triangles), dtype=np.int64)
+        for p in self.primitives:
+            ids[p.faces] = p.mesh
+        meshes = self.doc.get("meshes", [])
+        return ids, [m.get("name") or f"mesh {i}" for i, m in enumerate(meshes)]
+
 
 # ----------------------------------------------------------------------------------- reading
 

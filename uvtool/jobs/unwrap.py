@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError, ProcessingError, TexelDensityError, TopologyError
-from ..io import read_mesh, write_lines
+from ..io import MeshData, read_mesh, write_lines
 from ..io.formats import extension
 from ..io.image import check_image_path
 from ..metrics.atlas import atlas_measures
@@ -184,7 +184,7 @@ def xatlas_layout(mesh, resolution, padding, timeout, path=None):
 @transactional
 def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, max_stretch=None,
                 hard_angle=None, max_charts=None, resolution=2048, padding=4, texels_per_unit=None, uv_channel=0,
-                checker=False, chart_ids=None,
+                checker=False, lightmap=None, group_by="scene", chart_ids=None,
                 progress=None, xatlas_timeout=600, layout=None, heatmap=None, image_size=1024):
     """Run the whole unwrap job on files; returns the report dict.
 
@@ -205,6 +205,13 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
         `uvtool.atlas.CHART_METHOD` per atlas chart) or "xatlas".
     options : dict, optional
         The method's options (``boundary``, ``iterations``); one it does not take is an error.
+    lightmap : {"corners", "centres"} or None
+        A lightmap atlas: packed with `uvtool.atlas.lightmap.SNAP_MARGIN` more padding, then
+        every chart moved onto the texel grid of `resolution` (`snap_to_texels`), checked at
+        `padding`.
+    group_by : {"scene", "mesh", "material"}
+        One atlas for the whole file, or one per glTF mesh, or per material (glTF, OBJ
+        ``usemtl``): each group packed into its own ``[0, 1]^2`` (the report lists them).
     uv_channel, checker
         A glTF input written as GLB: the texture coordinate set of the atlas, and whether the
         unwrapped primitives get a checker material (`write_mesh_output`).
@@ -215,9 +222,7 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
         Atlas settings (`uvtool.atlas.build_atlas`); ``texels_per_unit`` is per unit of the
         file's length.
     """
-    from ..atlas import CHART_METHOD, HARD_ANGLE, MAX_STRETCH
-    from ..atlas.coarse import COARSE_ABOVE
-    from ..atlas.pipeline import MIN_STRETCH_SPLIT
+    from ..atlas import HARD_ANGLE, MAX_STRETCH
 
     options = dict(options or {})
     for target in (layout, heatmap):
@@ -226,67 +231,44 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
     check_outputs(out, report, chart_ids, layout, heatmap, inputs=(inp,))
     if uv_channel and (extension(inp) not in (".glb", ".gltf") or extension(out) != ".glb"):
         raise InputError(f"--uv-channel {uv_channel} needs a glTF input and a .glb output", out)
+    if lightmap is not None and method == "xatlas":
+        raise InputError("--lightmap is uvtool's own packing: not with --method xatlas")
+    # a lightmap is packed with the margin its snap to the texel grid may use up
+    pack_padding = padding
+    if lightmap is not None:
+        from ..atlas.lightmap import SNAP_MARGIN
+
+        pack_padding = padding + SNAP_MARGIN
     max_stretch = MAX_STRETCH if max_stretch is None else float(max_stretch)
     hard_angle = HARD_ANGLE if hard_angle is None else float(hard_angle)
     clock = Clock()
-    # (an OBJ's asset also for other outputs: its materials are chart borders)
+    # (an OBJ's or glTF's asset also for other outputs: its materials are chart borders)
     mesh = read_mesh(inp, asset=True)
     clock.lap("read")
-    # compute on a centred, unit-size copy: robust for any coordinate range
-    Vn, _, extent = normalize_positions(mesh.V, inp)
-    clean = clean_mesh(Vn, mesh.F)
-    if len(clean.F) == 0:
-        raise InputError("no usable faces (all are degenerate or duplicates)", inp)
-    clock.lap("repair")
-    repairs = list(mesh.notes) + list(clean.repairs)
-    notes = []
-    tpu = None if texels_per_unit is None else float(texels_per_unit) * extent
-    lay, laid_out = None, clean
-    try:
-        if method == "xatlas":
-            if options:
-                raise InputError(f"xatlas does not take {', '.join(sorted(options))}")
-            lay, laid_out = xatlas_layout(mesh, resolution, padding, xatlas_timeout, path=str(inp))
-        elif not atlas:
-            try:
-                disk = check_disk(clean.F, inp)
-            except TopologyError as exc:
-                notes.append(f"atlas mode: {exc.message}")
-            else:
-                dm = method or METHODS.default
-                lay, problem = disk_layout(clean, disk, dm, options, resolution, padding, tpu, path=inp)
-                if problem is not None:
-                    notes.append(f"single-chart {dm} flattening failed its checks ({problem}); atlas mode")
-        if lay is None and method is not None and METHODS[method].kind == "fixed-boundary":
-            # each chart's boundary pinned to a circle misses the stretch bound on every chart
-            # but tiny ones (thousands of charts): the atlas flattens with its own method
-            notes.append(f"atlas charts flattened by {CHART_METHOD}, not {method}: a fixed convex boundary per "
-                         "chart cannot meet the stretch bound")
-            method = CHART_METHOD
-            options = {k: v for k, v in options.items() if k in METHODS[CHART_METHOD].options}
-        if lay is None:
-            lay = atlas_layout(clean, method or CHART_METHOD, options, max_stretch, max_charts, resolution, padding,
-                               tpu, clock=clock, progress=progress, hard_angle=hard_angle,
-                               groups=_material_groups(mesh, clean))
-            kept = lay.method_info["splits"].get("stretch_kept", 0)
-            if kept:
-                notes.append(f"{kept} charts of fewer than {MIN_STRETCH_SPLIT} faces on pieces of more than "
-                             f"{COARSE_ABOVE} faces kept above --max-stretch {max_stretch:g} (rough or noisy "
-                             "patches: splitting them further adds seams, not accuracy)")
-    except TexelDensityError as exc:  # restated in the file's units (the packer's are the unit-size copy's)
-        more = "" if exc.largest is None else f"; at most about {exc.largest / extent:.4g} fit"
-        raise ProcessingError(f"charts do not fit into a {resolution}x{resolution} atlas at {texels_per_unit:g} "
-                              f"texels per unit (padding {padding}): {exc.reason}{more}: lower --texels-per-unit "
-                              "or raise --resolution", inp) from None
-    clock.lap("parameterize")
-    repairs += lay.repairs
-    if lay.reoriented.any():
-        ids = laid_out.face_ids[np.flatnonzero(lay.reoriented)]
-        repairs.append({"repair": "reoriented_faces", "count": int(len(ids)), "first_ids": ids[:10].tolist(),
-                        "detail": "faces whose winding disagreed with their neighbours"})
-    F_all, UV, FUV = restore_faces(len(mesh.V), mesh.F, laid_out, lay.F, lay.UV, lay.FUV, per_vertex=lay.per_vertex)
+    groups = _face_groups(mesh, group_by, inp)
+    cfg = dict(method=method, options=options, atlas=atlas, max_stretch=max_stretch, hard_angle=hard_angle,
+               max_charts=max_charts, resolution=resolution, padding=padding, pack_padding=pack_padding,
+               texels_per_unit=texels_per_unit, lightmap=lightmap, xatlas_timeout=xatlas_timeout,
+               clock=clock, progress=progress)
+    materials = mesh.asset.face_materials()[0] if mesh.asset is not None else None
+    if groups is None:
+        parts = [(np.arange(len(mesh.F)), _lay_out(inp, mesh, materials, cfg))]
+    else:
+        parts = []
+        ids, names = groups
+        for g in np.unique(ids):
+            faces = np.flatnonzero(ids == g)
+            used, local = np.unique(mesh.F[faces], return_inverse=True)
+            sub = MeshData(V=mesh.V[used], F=local.reshape(-1, 3), path=mesh.path)
+            part = _lay_out(inp, sub, None if materials is None else materials[faces], cfg)
+            part.vertices, part.name = used, names[int(g)] if 0 <= g < len(names) else str(g)
+            parts.append((faces, part))
+    F_all, UV, FUV, dropped, face_group = _merge_parts(len(mesh.F), parts)
+    lay = parts[0][1].lay
+    repairs = list(mesh.notes) + [r for _, p in parts for r in p.repairs]
+    notes = [n for _, p in parts for n in p.notes]
     release_memory()  # the layout's freed temporaries, before the metrics' and the writer's peaks
-    metrics, pixel, labels = atlas_measures(mesh.V, F_all, UV, FUV, resolution, padding)
+    metrics, pixel, labels = atlas_measures(mesh.V, F_all, UV, FUV, resolution, padding, groups=face_group)
     clock.lap("metrics")
     guarantees = {"flipped": metrics["flipped"], "mirrored_charts": metrics["mirrored_charts"],
                   "overlapping_pixels": pixel["overlapping_pixels"],
@@ -297,10 +279,11 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
         if broken:
             raise ProcessingError("internal check failed: " + ", ".join(f"{k}={guarantees[k]}" for k in broken), inp)
     notes += write_mesh_output(out, mesh.V, F_all, UV, FUV, header=file_header(f"unwrap --method {lay.method}", source=inp),
-                               asset=mesh.asset, dropped_faces=laid_out.duplicate_face_ids, uv_channel=uv_channel,
+                               asset=mesh.asset, dropped_faces=dropped, uv_channel=uv_channel,
                                checker=checker)
     if chart_ids is not None:
-        write_lines(chart_ids, (np.zeros(len(F_all), dtype=np.int64) if lay.mode == "disk" else labels).tolist())
+        one_disk = lay.mode == "disk" and len(parts) == 1
+        write_lines(chart_ids, (np.zeros(len(F_all), dtype=np.int64) if one_disk else labels).tolist())
     clock.lap("write")
     images = {}
     for target, background in ((layout, "checker"), (heatmap, "heatmap")):
@@ -311,29 +294,170 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
             images["layout" if background == "checker" else "heatmap"] = dict(info, path=str(target))
     if images:
         clock.lap("images")
-    scale = None if lay.scale is None else lay.scale / extent
+    scales = [None if p.lay.scale is None else p.lay.scale / p.extent for _, p in parts]
+    scale = scales[0] if len(parts) == 1 else None
+    group_info = None
+    if groups is not None:
+        group_info = [{"name": p.name, "faces": int(len(f)), "mode": p.lay.mode, "charts": int(pg["charts"]),
+                       "utilization": pg["utilization"], "overlapping_pixels": pg["overlapping_pixels"],
+                       "uv_scale": sc, "texels_per_unit": None if sc is None else sc * resolution}
+                      for (f, p), pg, sc in zip(parts, pixel["groups"], scales)]
+    used_v = sum(len(p.clean.V) for _, p in parts)
+    used_f = sum(len(p.clean.F) for _, p in parts)
     rep = header(
         "unwrap", input=str(inp), output=str(out), mode=lay.mode, method=lay.method,
         options={"boundary": options.get("boundary", "circle"), "iterations": options.get("iterations"),
                  "atlas": bool(atlas), "max_stretch": max_stretch, "hard_angle": hard_angle,
                  "max_charts": max_charts,
                  "resolution": resolution, "padding": padding, "texels_per_unit": texels_per_unit,
-                 "uv_channel": uv_channel},
+                 "uv_channel": uv_channel, "lightmap": lightmap, "group_by": group_by},
         mesh={"vertices": int(len(mesh.V)), "faces": int(len(mesh.F)),
-              "used_vertices": int(len(clean.V)), "used_faces": int(len(clean.F))},
+              "used_vertices": int(used_v), "used_faces": int(used_f)},
         repairs=repairs, notes=notes, topology=jsonable(lay.topology),
         # UV length per unit of the file's length (xatlas: unknown), and in pixels
         uv={"scale": scale, "texels_per_unit": None if scale is None else scale * resolution},
         charts=metrics["charts"], utilization=pixel["utilization"], guarantees=guarantees,
         metrics=dict(metrics, overlapping_pixels=pixel["overlapping_pixels"], utilization=pixel["utilization"]),
-        method_info=jsonable(lay.method_info), images=jsonable(images))
+        method_info=jsonable(lay.method_info), images=jsonable(images), groups=jsonable(group_info))
     return finish(rep, clock, report)
 
 
-def _material_groups(mesh, clean):
-    """The material of each face of `clean` when the file names two or more (OBJ ``usemtl``,
-    read with the asset), else None: an atlas puts material borders on seams."""
-    if mesh.asset is None:
+@dataclass
+class _Part:
+    """The layout of one atlas group of the file (`_lay_out`)."""
+
+    lay: Layout
+    clean: CleanMesh
+    F: np.ndarray
+    UV: np.ndarray
+    FUV: np.ndarray
+    extent: float
+    notes: list
+    repairs: list
+    dropped: np.ndarray = None  # the part's faces left out (duplicates)
+    vertices: np.ndarray = None  # file vertex of each of the part's (None: all, in order)
+    name: str = ""
+
+
+def _lay_out(inp, mesh, materials, cfg):
+    """Normalize, clean, lay out (disk, atlas or xatlas), snap a lightmap and restore the
+    file's faces: one atlas over `mesh` (the file's, or one group's). `materials`: the
+    material of each face (material borders become seams), or None."""
+    from ..atlas import CHART_METHOD
+    from ..atlas.coarse import COARSE_ABOVE
+    from ..atlas.pipeline import MIN_STRETCH_SPLIT
+
+    method, options = cfg["method"], dict(cfg["options"])
+    resolution, padding, pack_padding = cfg["resolution"], cfg["padding"], cfg["pack_padding"]
+    texels_per_unit, lightmap, clock = cfg["texels_per_unit"], cfg["lightmap"], cfg["clock"]
+    # compute on a centred, unit-size copy: robust for any coordinate range
+    Vn, _, extent = normalize_positions(mesh.V, inp)
+    clean = clean_mesh(Vn, mesh.F)
+    if len(clean.F) == 0:
+        raise InputError("no usable faces (all are degenerate or duplicates)", inp)
+    clock.lap("repair")
+    repairs = list(clean.repairs)
+    notes = []
+    tpu = None if texels_per_unit is None else float(texels_per_unit) * extent
+    lay, laid_out = None, clean
+    try:
+        if method == "xatlas":
+            if options:
+                raise InputError(f"xatlas does not take {', '.join(sorted(options))}")
+            lay, laid_out = xatlas_layout(mesh, resolution, padding, cfg["xatlas_timeout"], path=str(inp))
+        elif not cfg["atlas"]:
+            try:
+                disk = check_disk(clean.F, inp)
+            except TopologyError as exc:
+                notes.append(f"atlas mode: {exc.message}")
+            else:
+                dm = method or METHODS.default
+                lay, problem = disk_layout(clean, disk, dm, options, resolution, pack_padding, tpu, path=inp)
+                if problem is not None:
+                    notes.append(f"single-chart {dm} flattening failed its checks ({problem}); atlas mode")
+        if lay is None and method is not None and METHODS[method].kind == "fixed-boundary":
+            # each chart's boundary pinned to a circle misses the stretch bound on every chart
+            # but tiny ones (thousands of charts): the atlas flattens with its own method
+            notes.append(f"atlas charts flattened by {CHART_METHOD}, not {method}: a fixed convex boundary per "
+                         "chart cannot meet the stretch bound")
+            method = CHART_METHOD
+            options = {k: v for k, v in options.items() if k in METHODS[CHART_METHOD].options}
+        if lay is None:
+            groups = None
+            if materials is not None and len(np.unique(materials)) > 1:
+                groups = materials[clean.face_ids]
+            lay = atlas_layout(clean, method or CHART_METHOD, options, cfg["max_stretch"], cfg["max_charts"],
+                               resolution, pack_padding, tpu, clock=clock, progress=cfg["progress"],
+                               hard_angle=cfg["hard_angle"], groups=groups)
+            kept = lay.method_info["splits"].get("stretch_kept", 0)
+            if kept:
+                notes.append(f"{kept} charts of fewer than {MIN_STRETCH_SPLIT} faces on pieces of more than "
+                             f"{COARSE_ABOVE} faces kept above --max-stretch {cfg['max_stretch']:g} (rough or "
+                             "noisy patches: splitting them further adds seams, not accuracy)")
+    except TexelDensityError as exc:  # restated in the file's units (the packer's are the unit-size copy's)
+        more = "" if exc.largest is None else f"; at most about {exc.largest / extent:.4g} fit"
+        raise ProcessingError(f"charts do not fit into a {resolution}x{resolution} atlas at {texels_per_unit:g} "
+                              f"texels per unit (padding {padding}): {exc.reason}{more}: lower --texels-per-unit "
+                              "or raise --resolution", inp) from None
+    if lightmap is not None:
+        from ..atlas.lightmap import snap_to_texels
+        from ..metrics.atlas import chart_labels
+
+        lay.UV, snapped = snap_to_texels(lay.UV, lay.FUV, chart_labels(lay.FUV), resolution, lightmap)
+        lay.method_info["lightmap"] = dict(snapped, padding=padding, packing_padding=pack_padding)
+        if snapped["translated_only"]:
+            notes.append(f"lightmap: {snapped['translated_only']} of {snapped['charts']} charts moved onto the "
+                         f"texel grid as a whole only (snapping their vertices would collapse a triangle)")
+    clock.lap("parameterize")
+    repairs += lay.repairs
+    if lay.reoriented.any():
+        ids = laid_out.face_ids[np.flatnonzero(lay.reoriented)]
+        repairs.append({"repair": "reoriented_faces", "count": int(len(ids)), "first_ids": ids[:10].tolist(),
+                        "detail": "faces whose winding disagreed with their neighbours"})
+    F_all, UV, FUV = restore_faces(len(mesh.V), mesh.F, laid_out, lay.F, lay.UV, lay.FUV, per_vertex=lay.per_vertex)
+    return _Part(lay, clean, F_all, UV, FUV, extent, notes, repairs, dropped=laid_out.duplicate_face_ids)
+
+
+def _merge_parts(m, parts):
+    """The file's faces (duplicates left out, file order), UVs and per-corner indices of the
+    parts' atlases together, the file faces left out, and the group of each written face
+    (None for one part)."""
+    if len(parts) == 1:
+        p = parts[0][1]
+        return p.F, p.UV, p.FUV, p.dropped, None
+    F_out = np.zeros((m, 3), dtype=np.int64)
+    FUV_out = np.zeros((m, 3), dtype=np.int64)
+    group = np.full(m, -1, dtype=np.int64)
+    keep = np.zeros(m, dtype=bool)
+    UVs, at, dropped = [], 0, []
+    for g, (faces, p) in enumerate(parts):
+        drop = np.asarray(p.dropped if p.dropped is not None else [], dtype=np.int64)
+        kept = np.delete(faces, drop)
+        F_out[kept] = p.vertices[p.F]
+        FUV_out[kept] = p.FUV + at
+        group[kept] = g
+        keep[kept] = True
+        dropped.append(faces[drop])
+        UVs.append(p.UV)
+        at += len(p.UV)
+    return F_out[keep], np.concatenate(UVs), FUV_out[keep], np.sort(np.concatenate(dropped)), group[keep]
+
+
+def _face_groups(mesh, group_by, inp):
+    """(group id of every file face, group names) for `group_by`, or None for one atlas."""
+    if group_by in (None, "scene"):
         return None
-    ids, names = mesh.asset.face_materials()
-    return ids[clean.face_ids] if len(names) > 1 else None
+    kind = type(mesh.asset).__name__
+    if group_by == "material":
+        if mesh.asset is None:
+            raise InputError("--group-by material needs an OBJ or glTF input (the file's materials)", inp)
+        ids, names = mesh.asset.face_materials()
+        if kind == "ObjAsset":  # (-1: faces before any usemtl)
+            names = list(names) + ["(none)"]
+            ids = np.where(ids < 0, len(names) - 1, ids)
+        return ids, names
+    if group_by == "mesh":
+        if kind != "GltfAsset":
+            raise InputError("--group-by mesh needs a glTF input (its meshes)", inp)
+        return mesh.asset.face_meshes()
+    raise InputError(f"unknown --group-by {group_by!r}", inp)

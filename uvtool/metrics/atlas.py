@@ -250,7 +250,7 @@ def _atlas_metrics(V, F, UV, FUV=None, degenerate_tol=1e-12):
     return out, labels, a3
 
 
-def atlas_measures(V, F, UV, FUV, resolution, padding):
+def atlas_measures(V, F, UV, FUV, resolution, padding, groups=None):
     """`atlas_metrics`, the pixel report over faces of positive 3D area, and the chart of each face.
 
     Parameters
@@ -261,12 +261,16 @@ def atlas_measures(V, F, UV, FUV, resolution, padding):
     FUV : (m, 3) int64
     resolution, padding : int
         Pixel grid of `uvtool.raster.coverage.atlas_pixel_report`.
+    groups : (m,) int64, optional
+        Faces in separate atlases (ids ``0..g-1``), each with its own ``[0, 1]^2``: the pixel
+        report is made per atlas.
 
     Returns
     -------
     metrics : dict
     pixel : dict
-        ``overlapping_pixels``, ``utilization``.
+        ``overlapping_pixels``, ``utilization`` (with `groups`: their sum and mean, and
+        ``groups``, a list of ``charts``, ``utilization``, ``overlapping_pixels`` per atlas).
     labels : (m,) int64
     """
     from ..raster.coverage import atlas_pixel_report
@@ -275,5 +279,14 @@ def atlas_measures(V, F, UV, FUV, resolution, padding):
     # 3D areas of the unit copy (any coordinate range); labels: as `chart_labels`
     good = a3 > 1e-12 * max(a3.max(initial=0.0), 1e-300)
     FUV = np.asarray(FUV, dtype=np.int64)
-    pixel = atlas_pixel_report(UV, FUV[good], labels[good], resolution, padding)
+    if groups is None:
+        return metrics, atlas_pixel_report(UV, FUV[good], labels[good], resolution, padding), labels
+    per = []
+    for g in range(int(groups.max()) + 1):
+        sel = good & (groups == g)
+        rep = atlas_pixel_report(UV, FUV[sel], labels[sel], resolution, padding)
+        per.append({"charts": int(len(np.unique(labels[groups == g]))), "utilization": rep["utilization"],
+                    "overlapping_pixels": rep["overlapping_pixels"]})
+    pixel = {"overlapping_pixels": int(sum(p["overlapping_pixels"] for p in per)),
+             "utilization": float(np.mean([p["utilization"] for p in per])), "groups": per}
     return metrics, pixel, labels
