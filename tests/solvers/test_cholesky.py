@@ -186,6 +186,16 @@ def test_default_with_the_gpl_extra():
     assert choose_backend(columns=3) is (Cholespy if Cholespy.available() else CvxoptCholmod)
 
 
+def test_small_systems_go_to_qdldl_and_large_ones_keep_the_order():
+    """Up to `SMALL` unknowns QDLDL comes first (no cvxopt import for a small asset); above it
+    the order of preference is the one without a size."""
+    assert choose_backend(n=backends.SMALL) is QDLDL
+    assert choose_backend(columns=3, n=10) is QDLDL and choose_backend(complex_=True, n=10) is QDLDL
+    assert choose_backend(n=backends.SMALL + 1) is choose_backend()
+    assert choose_backend(columns=3, n=10 ** 6) is choose_backend(columns=3)
+    assert SPDSolver(spd_matrix()).backend == "qdldl"  # (a small matrix)
+
+
 def test_overrides(monkeypatch):
     monkeypatch.setenv(backends.ENV, "permissive")
     assert not choose_backend().gpl and not choose_backend(columns=3).gpl and not choose_backend(True).gpl

@@ -378,14 +378,22 @@ MULTI_COLUMN = (Cholespy, CvxoptCholmod, QDLDL, SuperLU)
 #: largest cost of the permissive default).
 COMPLEX = (CvxoptCholmod, QDLDL, SuperLU, Cholespy)
 
+#: Systems of at most this many unknowns (the charts of small assets, coarse levels): QDLDL
+#: first, whatever the count of columns. CHOLMOD's lead is on large systems; on these it is a
+#: few milliseconds either way, and not importing cvxopt or cholespy saves 30 ms and 5-10 MB
+#: of every small run (docs/benchmarks.md, "Whole-process time").
+SMALL = 5000
+SMALL_SYSTEM = (QDLDL, SuperLU)
+
 ENV = "UVTOOL_SPD_BACKEND"
 
 
-def choose_backend(complex_=False, columns=1, backend=None):
+def choose_backend(complex_=False, columns=1, backend=None, n=None):
     """The backend class for a system: `backend` if given (a `CholeskyBackend` subclass), else
     the `UVTOOL_SPD_BACKEND` environment variable (a name of `BACKENDS`, or ``permissive``:
     only the non-GPL ones), else the first installed backend in the order of preference for
-    a complex Hermitian matrix, for `columns` > 1 right-hand sides per solve, or for one.
+    a system of at most `SMALL` unknowns `n`, a complex Hermitian matrix, for `columns` > 1
+    right-hand sides per solve, or for one.
     """
     if backend is not None:
         if not (isinstance(backend, type) and issubclass(backend, CholeskyBackend)):
@@ -395,6 +403,8 @@ def choose_backend(complex_=False, columns=1, backend=None):
         return backend
     order = COMPLEX if complex_ else MULTI_COLUMN if columns > 1 else SINGLE_COLUMN
     env = os.environ.get(ENV, "").strip().lower()
+    if n is not None and n <= SMALL and env in ("", "auto", "permissive"):
+        order = SMALL_SYSTEM + tuple(cls for cls in order if cls not in SMALL_SYSTEM)
     if env and env != "auto":
         if env == "permissive":
             order = tuple(cls for cls in order if not cls.gpl)
@@ -411,7 +421,7 @@ def choose_backend(complex_=False, columns=1, backend=None):
 def make_backend(n, complex_=False, columns=1, backend=None):
     """An instance of the chosen backend for an n x n matrix; complex Hermitian on a
     real-only backend goes through `RealEmbedding`."""
-    cls = choose_backend(complex_, columns, backend)
+    cls = choose_backend(complex_, columns, backend, n=n)
     if complex_ and not cls.complex_hermitian:
         return RealEmbedding(cls, n)
     return cls(n, np.complex128 if complex_ else np.float64)

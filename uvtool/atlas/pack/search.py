@@ -49,8 +49,12 @@ ROWS_MIN_CHARTS = 1000
 #: (box area over used area assumed at the first scale, trials, stop ratio)
 _SEARCH = {"grid": (0.70, 8, 1.01), "skyline": (0.8, 12, 1.003), "rows": (1.1, 3, 1.004)}
 #: the grid strategy's coarse scale search places on cells of R // COARSE_CELLS pixels, then
-#: at most REFINE_TRIALS scales on the fine cells
-COARSE_CELLS, REFINE_TRIALS = 256, 2
+#: REFINE_TRIALS scales on the fine cells (up to REFINE_MAX for few charts: about
+#: REFINE_WORK chart placements), until a fit and a failure are within REFINE_TOL (a scale
+#: 1% short is 2% of utilization)
+COARSE_CELLS, REFINE_TRIALS, REFINE_MAX, REFINE_WORK, REFINE_TOL = 256, 2, 6, 200, 1.002
+#: the fine search starts at this share of the scale the coarse result predicts there
+FINE_START = 0.99
 #: placement configurations tried: (order `placement_order`, key weight `kw` of
 #: `uvtool.atlas.pack.grid.place`); the first one in the scale search, the others after it
 #: (`_search_scale`) or, at a fixed scale, on failure
@@ -249,10 +253,15 @@ def pack_chart_arrays(charts, resolution=2048, padding=4, texels_per_unit=None, 
         if start is not None:  # the coarse best stands unless a larger scale fits on fine cells
             fine = _Trials(attempt, R, t.best_cfg)
             fine.best, fine.best_s, fine.best_h = t.best, t.best_s, t.best_h
-            start = t.best_s * min(1.05, max(1.005, math.sqrt(R / max(t.best_h, 1))))
-        best, best_h, trials = _search_scale(attempt, ch, R, r, fill, max_trials if start is None else REFINE_TRIALS,
-                                              tol, size=R_user, extra=extra, padding=pad, start=start,
-                                              trials=fine)
+            # coarse cells round every footprint up to `coarse` pixels a side: on the fine ones
+            # the same packing holds about the ratio of the box areas more (a chart of a few
+            # cells: 5-15%), less what the coarse search left short of its height
+            gain = math.sqrt(_box_area(ch, t.best_s, r, coarse) / _box_area(ch, t.best_s, r, g))
+            start = t.best_s * min(1.15, max(1.005, FINE_START * gain * math.sqrt(R / max(t.best_h, 1))))
+        refine = max(REFINE_TRIALS, min(REFINE_MAX, REFINE_WORK // max(ch.n, 1)))
+        best, best_h, trials = _search_scale(attempt, ch, R, r, fill, max_trials if start is None else refine,
+                                              tol if start is None else REFINE_TOL, size=R_user, extra=extra,
+                                              padding=pad, start=start, trials=fine)
         trials += coarse_trials
     s, dims, place = best
     UV, info = _finish(ch, s, r, R_user, dims, place, best_h, trials, shift)
@@ -389,9 +398,9 @@ def _too_many(ch, R, r, size, padding):
         )
 
 
-def _box_area(ch, s, r):
-    """Summed footprint box area (pixels) of all charts at scale `s`."""
-    d = ch.dims(s, r, 0)
+def _box_area(ch, s, r, g=1):
+    """Summed footprint box area (pixels) of all charts at scale `s`, on cells of `g` pixels."""
+    d = ch.dims(s, r, 0, g)
     return float((d[:, 0] * d[:, 1]).sum())
 
 
