@@ -88,3 +88,53 @@ def test_bisect_keeps_planar_quads_whole():
     assert split(whole) == 0
     for half in whole:
         assert connected_components(F[half])[0] == 1
+
+
+def _tube_obj(path, n=16, rows=4, split=(), flat=False):
+    """An open tube of n facets (22.5 degrees apart at 16: under the hard angle) as an OBJ with
+    normals: radial (smooth) or per face (flat); the vertical edges at the facet indices in
+    `split` get a normal on each side (their faces' own), as an exporter writes a hard edge."""
+    t = 2 * np.pi * np.arange(n) / n
+    z = np.linspace(0, 2, rows + 1)
+    V = np.array([[np.cos(a), np.sin(a), h] for h in z for a in t])
+    lines = [f"v {x:.17g} {y:.17g} {w:.17g}" for x, y, w in V]
+    vn = [(np.cos(a), np.sin(a), 0.0) for a in t]  # radial, one per column
+    for k in range(n):  # then each facet's own normal
+        a = t[k] + np.pi / n
+        vn.append((np.cos(a), np.sin(a), 0.0))
+    lines += [f"vn {x:.17g} {y:.17g} {w:.17g}" for x, y, w in vn]
+    faces = []
+    for r in range(rows):
+        for k in range(n):
+            a, b = r * n + k, r * n + (k + 1) % n
+            c, d = b + n, a + n
+            # a corner's normal: the facet's own where flat or at a split column, else radial
+            nk = [n + k if flat or k in split else k, n + k if flat or (k + 1) % n in split else (k + 1) % n]
+            na, nb = nk
+            for tri in ((a, na), (b, nb), (c, nb)), ((a, na), (c, nb), (d, na)):
+                faces.append("f " + " ".join(f"{v + 1}//{m + 1}" for v, m in tri))
+    path.write_text("\n".join(lines + faces) + "\n")
+    return n, rows
+
+
+def _charts_across(chart_ids, n, rows, k):
+    """Whether the faces on the two sides of vertical edge k are in different charts."""
+    left = [(r * n + (k - 1) % n) * 2 for r in range(rows)]
+    right = [(r * n + k) * 2 + 1 for r in range(rows)]
+    return all(chart_ids[a] != chart_ids[b] for a, b in zip(left, right))
+
+
+def test_split_normals_on_smooth_shading_are_seams_flat_shading_is_not(tmp_path, capfd):
+    from conftest import run
+
+    n, rows = _tube_obj(tmp_path / "s.obj", split=(0, 8))
+    code, _, err = run(capfd, "unwrap", tmp_path / "s.obj", "-o", tmp_path / "o.obj", "--chart-ids", tmp_path / "c.txt")
+    assert code == 0, err
+    ids = np.loadtxt(tmp_path / "c.txt", dtype=int)
+    assert _charts_across(ids, n, rows, 0) and _charts_across(ids, n, rows, 8)
+    assert len(np.unique(ids)) == 2  # the two halves between the marked edges
+    # flat shading: every edge splits its normals; the band is not cut into facets
+    _tube_obj(tmp_path / "f.obj", flat=True)
+    code, _, err = run(capfd, "unwrap", tmp_path / "f.obj", "-o", tmp_path / "o2.obj", "--chart-ids", tmp_path / "c2.txt")
+    assert code == 0, err
+    assert len(np.unique(np.loadtxt(tmp_path / "c2.txt", dtype=int))) <= 2

@@ -311,7 +311,7 @@ class Segmentation:
 
 def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatten_options=None,
             progress=None, coarse=True, workers=None, hard_angle=HARD_ANGLE, groups=None, strict=True,
-            _pool=None):
+            corner_keys=None, _pool=None):
     """Cut a triangle mesh into checked, flattened disk charts.
 
     Parameters
@@ -345,6 +345,10 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
         coarse-to-fine (scans, whose sharp edges are noise).
     groups : (m,) int, optional
         A group per face (material): faces of different groups are on different charts.
+    corner_keys : (m, 3) int, optional
+        The input's normal of each face corner as an id (-1: none): where a file splits its
+        normals (a hard edge an artist set, whatever its angle) the faces are on two charts
+        (`uvtool.atlas.segment.split_normal_pairs`).
     strict : bool
         With ``coarse=False``: split every chart over the bound down to single triangles
         (else charts under `MIN_STRETCH_SPLIT` faces are kept, as on large pieces).
@@ -375,7 +379,7 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
     # so are small pieces whose glued pairs form a tree (strips, quads): unfolded in bulk
     pairs = np.bincount(pieces.labels[pieces.glued[:, 0]], minlength=len(sizes)) if len(pieces.glued) else 0
     cos = pair_cosines(Vp, Fp, pieces.glued) if len(pieces.glued) else np.zeros(0)  # (one normal pass for all)
-    hard = hard_pairs(Vp, Fp, pieces.glued, hard_angle, groups, cos=cos)
+    hard = hard_pairs(Vp, Fp, pieces.glued, hard_angle, groups, cos=cos, corner_keys=corner_keys)
     # pieces cut at hard edges, whose charts all meet the stretch bound: all but the large ones
     # (scans: their sharp edges and small stretched patches are noise, `MIN_STRETCH_SPLIT`)
     fine = sizes <= COARSE_ABOVE if coarse else np.full(len(sizes), strict)
@@ -663,7 +667,7 @@ class Atlas:
 
 def build_atlas(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, resolution=2048, padding=4,
                 texels_per_unit=None, flatten_options=None, clock=None, progress=None, hard_angle=HARD_ANGLE,
-                groups=None):
+                groups=None, corner_keys=None):
     """Segment, flatten and pack a mesh into one atlas.
 
     Parameters
@@ -671,7 +675,7 @@ def build_atlas(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, r
     V : (n, 3) float64
     F : (m, 3) int64
         Faces with positive area and distinct vertices.
-    method, max_stretch, max_charts, flatten_options, hard_angle, groups
+    method, max_stretch, max_charts, flatten_options, hard_angle, groups, corner_keys
         See `segment`.
     resolution, padding, texels_per_unit
         See `uvtool.atlas.pack.pack_charts` (texels per unit of V's length).
@@ -685,7 +689,7 @@ def build_atlas(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, r
     from .pack import ChartArrays, pack_chart_arrays
 
     seg = segment(V, F, method, max_stretch, max_charts, flatten_options, progress, hard_angle=hard_angle,
-                  groups=groups)
+                  groups=groups, corner_keys=corner_keys)
     release_memory()  # the segmentation's temporaries: not resident through packing and metrics
     if clock is not None:
         clock.lap("segment")

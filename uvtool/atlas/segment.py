@@ -33,7 +33,7 @@ def pair_cosines(V, F, glued):
     return np.clip(np.sum(N[glued[:, 0]] * N[glued[:, 1]], axis=1), -1.0, 1.0)
 
 
-def hard_pairs(V, F, glued, hard_angle=HARD_ANGLE, groups=None, cos=None):
+def hard_pairs(V, F, glued, hard_angle=HARD_ANGLE, groups=None, cos=None, corner_keys=None):
     """Which glued face pairs are cut by a hard edge.
 
     Parameters
@@ -46,6 +46,10 @@ def hard_pairs(V, F, glued, hard_angle=HARD_ANGLE, groups=None, cos=None):
         A group per face (material, OBJ group): pairs of different groups are hard.
     cos : (g,) float64, optional
         `pair_cosines`, if already known.
+    corner_keys : (m, 3) int64, optional
+        The input's normal at each face corner, as an id (`split_normal_pairs`): pairs whose
+        faces have different normals at a shared vertex are hard where one of them is
+        smooth-shaded (the file splits its normals there).
 
     Returns
     -------
@@ -61,7 +65,78 @@ def hard_pairs(V, F, glued, hard_angle=HARD_ANGLE, groups=None, cos=None):
     if groups is not None:
         groups = np.asarray(groups)
         hard |= groups[glued[:, 0]] != groups[glued[:, 1]]
+    if corner_keys is not None:
+        hard |= split_normal_pairs(F, glued, corner_keys)
     return hard
+
+
+#: a corner whose normal is within this many degrees of its face's is flat-shaded
+FLAT_NORMAL_DEGREES = 5.0
+
+
+def normal_keys(V, F, N):
+    """Corner keys of `split_normal_pairs` from the input's corner normals.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+    N : (m, 3, 3) float64
+        Unit normal of each face corner (NaN: none).
+
+    Returns
+    -------
+    (m, 3) int64
+        Equal normals (to 1e-5) share an id; the corners of flat-shaded faces (every corner
+        within `FLAT_NORMAL_DEGREES` of the face's normal) are coded ``-2 - id``, corners
+        without a normal -1.
+    """
+    N = np.asarray(N, dtype=np.float64)
+    has = np.isfinite(N).all(axis=2)
+    keys = np.full(F.shape, -1, dtype=np.int64)
+    if not has.any():
+        return keys
+    _, ids = np.unique(np.round(N[has] * 1e5).astype(np.int64), axis=0, return_inverse=True)
+    fn = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        fn = fn / np.linalg.norm(fn, axis=1, keepdims=True)
+    # (either orientation: a face wound against its normals is still flat-shaded)
+    # a face is flat-shaded when all its corners carry its own normal (a face beside a hard
+    # edge of smooth shading has the edge's corners so, and its others not)
+    cos = np.abs(np.einsum("mk,mck->mc", fn, np.nan_to_num(N)))
+    flat = np.repeat((has & (cos >= np.cos(np.radians(FLAT_NORMAL_DEGREES)))).all(axis=1), 3).reshape(F.shape)
+    ids = ids.ravel()
+    keys[has] = np.where(flat[has], -2 - ids, ids)
+    return keys
+
+
+def split_normal_pairs(F, glued, corner_keys):
+    """Glued face pairs whose faces name different normals at a vertex they share, where at
+    least one of the two faces is smooth-shaded.
+
+    In a flat-shaded region every edge splits its normals (each corner has its face's
+    normal) and says nothing of where an artist wants a seam: the dihedral angle decides
+    there (`hard_pairs`). Beside a smooth-shaded face, a split is a hard edge the file marks.
+
+    Parameters
+    ----------
+    F : (m, 3) int64
+    glued : (g, 2) int64
+    corner_keys : (m, 3) int64
+        Normal id of each corner: ``k >= 0`` normal k on a smooth-shaded face, ``-2 - k`` on a
+        flat-shaded one, -1 none (never a split): `normal_keys`.
+
+    Returns
+    -------
+    (g,) bool
+    """
+    K = np.asarray(corner_keys, dtype=np.int64)
+    a, b = glued[:, 0], glued[:, 1]
+    same = F[a][:, :, None] == F[b][:, None, :]  # (g, 3, 3): corner j of a is corner k of b
+    ka, kb = K[a][:, :, None], K[b][:, None, :]
+    ida, idb = np.where(ka >= 0, ka, -2 - ka), np.where(kb >= 0, kb, -2 - kb)
+    known = (ka != -1) & (kb != -1)
+    return (same & known & (ida != idb) & ((ka >= 0) | (kb >= 0))).any(axis=(1, 2))
 
 
 def feature_regions(W, glued, hard, pieces, partner=None):

@@ -124,6 +124,21 @@ class GltfAsset:
         names = [(mats[i].get("name") or f"material {i}") if i >= 0 else "(none)" for i in used]
         return np.searchsorted(used, ids), names
 
+    def corner_normals(self):
+        """(m, 3, 3) float64: the unit ``NORMAL`` at each triangle corner in world coordinates
+        (NaN where a primitive has none), or None if none has any."""
+        if not any("NORMAL" in b.attributes for b in self.blocks):
+            return None
+        N = np.full((len(self.V), 3), np.nan)
+        for b in self.blocks:
+            if "NORMAL" not in b.attributes:
+                continue
+            n = _values(*self.rows[b.attributes["NORMAL"]])[:, :3]
+            n = n @ np.linalg.inv(b.matrix[:3, :3])  # normals transform by the inverse transpose
+            with np.errstate(invalid="ignore", divide="ignore"):
+                N[b.start:b.start + b.count] = n / np.linalg.norm(n, axis=1, keepdims=True)
+        return N[self.triangles]
+
     def face_meshes(self):
         """glTF mesh index of every triangle and the names of all meshes (`--group-by mesh`)."""
         ids = np.zeros(len(self.triangles), dtype=np.int64)

@@ -117,6 +117,26 @@ class ObjAsset:
         """(P,) int64: the number of corners of each polygon."""
         return np.diff(self.corner_start)
 
+    def corner_normals(self):
+        """(m, 3, 3) float64: the unit ``vn`` of each triangle corner (NaN where it names none),
+        or None if the file has no normals."""
+        rows = [ln.split()[1:4] for ln, k in zip(self.lines, self.kind) if k == LINE_VN]
+        if not rows:
+            return None
+        try:
+            vn = np.array([[float(x) for x in r] for r in rows if len(r) == 3], dtype=np.float64)
+        except ValueError:
+            return None
+        if len(vn) != len(rows):
+            return None
+        with np.errstate(invalid="ignore", divide="ignore"):
+            vn = vn / np.linalg.norm(vn, axis=1, keepdims=True)
+        FN = self.FN
+        out = np.full(FN.shape + (3,), np.nan)
+        ok = (FN >= 0) & (FN < len(vn))
+        out[ok] = vn[FN[ok]]
+        return out
+
     def face_materials(self):
         """The material of each triangle: (m,) int64 ids (-1 before any ``usemtl``), and the names.
 

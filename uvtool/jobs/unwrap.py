@@ -136,7 +136,7 @@ def disk_layout(clean, disk, method, options, resolution, padding, texels_per_un
 
 
 def atlas_layout(clean, method, options, max_stretch, max_charts, resolution, padding, texels_per_unit,
-                 clock=None, progress=None, hard_angle=None, groups=None):
+                 clock=None, progress=None, hard_angle=None, groups=None, corner_keys=None):
     """Segment, flatten each chart with `method` and pack (`uvtool.atlas.build_atlas`)."""
     from ..atlas import CHART_OPTIONS, HARD_ANGLE, build_atlas
 
@@ -145,7 +145,7 @@ def atlas_layout(clean, method, options, max_stretch, max_charts, resolution, pa
     at = build_atlas(clean.V, clean.F, method=method, max_stretch=max_stretch, max_charts=max_charts,
                      resolution=resolution, padding=padding, texels_per_unit=texels_per_unit,
                      flatten_options=opts, clock=clock, progress=progress, groups=groups,
-                     hard_angle=HARD_ANGLE if hard_angle is None else hard_angle)
+                     hard_angle=HARD_ANGLE if hard_angle is None else hard_angle, corner_keys=corner_keys)
     pieces = at.segmentation.pieces
     topo = {"pieces": int(pieces.labels.max() + 1) if len(pieces.labels) else 0,
             "nonmanifold_edges_cut": pieces.nonmanifold_edges, "vertices_split": pieces.split_vertices}
@@ -251,6 +251,7 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
                texels_per_unit=texels_per_unit, lightmap=lightmap, xatlas_timeout=xatlas_timeout,
                clock=clock, progress=progress)
     materials = mesh.asset.face_materials()[0] if mesh.asset is not None else None
+    cfg["normals"] = mesh.asset.corner_normals() if mesh.asset is not None else None
     if groups is None:
         parts = [(np.arange(len(mesh.F)), _lay_out(inp, mesh, materials, cfg))]
     else:
@@ -260,7 +261,8 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
             faces = np.flatnonzero(ids == g)
             used, local = np.unique(mesh.F[faces], return_inverse=True)
             sub = MeshData(V=mesh.V[used], F=local.reshape(-1, 3), path=mesh.path)
-            part = _lay_out(inp, sub, None if materials is None else materials[faces], cfg)
+            sub_cfg = dict(cfg, normals=None if cfg["normals"] is None else cfg["normals"][faces])
+            part = _lay_out(inp, sub, None if materials is None else materials[faces], sub_cfg)
             part.vertices, part.name = used, names[int(g)] if 0 <= g < len(names) else str(g)
             parts.append((faces, part))
     F_all, UV, FUV, dropped, face_group = _merge_parts(len(mesh.F), parts)
@@ -342,7 +344,8 @@ class _Part:
 def _lay_out(inp, mesh, materials, cfg):
     """Normalize, clean, lay out (disk, atlas or xatlas), snap a lightmap and restore the
     file's faces: one atlas over `mesh` (the file's, or one group's). `materials`: the
-    material of each face (material borders become seams), or None."""
+    material of each face (material borders become seams), or None; ``cfg["normals"]``: the
+    input's corner normals (edges where they split are seams where shading is smooth)."""
     from ..atlas import CHART_METHOD
     from ..atlas.coarse import COARSE_ABOVE
     from ..atlas.pipeline import MIN_STRETCH_SPLIT
@@ -383,12 +386,16 @@ def _lay_out(inp, mesh, materials, cfg):
             method = CHART_METHOD
             options = {k: v for k, v in options.items() if k in METHODS[CHART_METHOD].options}
         if lay is None:
-            groups = None
+            groups = keys = None
             if materials is not None and len(np.unique(materials)) > 1:
                 groups = materials[clean.face_ids]
+            if cfg.get("normals") is not None:
+                from ..atlas.segment import normal_keys
+
+                keys = normal_keys(clean.V, clean.F, cfg["normals"][clean.face_ids])
             lay = atlas_layout(clean, method or CHART_METHOD, options, cfg["max_stretch"], cfg["max_charts"],
                                resolution, pack_padding, tpu, clock=clock, progress=cfg["progress"],
-                               hard_angle=cfg["hard_angle"], groups=groups)
+                               hard_angle=cfg["hard_angle"], groups=groups, corner_keys=keys)
             kept = lay.method_info["splits"].get("stretch_kept", 0)
             if kept:
                 notes.append(f"{kept} charts of fewer than {MIN_STRETCH_SPLIT} faces on pieces of more than "

@@ -32,8 +32,9 @@ from .window import square_blocks
 #: million boundary pieces or sliver triangles would otherwise take gigabytes
 TRIANGLE_BLOCK = 1 << 16
 #: (face, pixel) pairs per chunk in `atlas_pixel_report`: its temporaries are then about
-#: 20 MB (at 1 << 19, 60 MB) for no measurable time (tens of chunks at 2048 x 2048)
-REPORT_CHUNK = 1 << 17
+#: 5 MB (at 1 << 17, 20 MB; at 1 << 19, 60 MB): the peak of a small run (a 100-face fan:
+#: 91 -> 78 MB) for 10% of the report's time on a 200k-face grid (a hundred chunks at 2048)
+REPORT_CHUNK = 1 << 15
 
 
 def _min3(A):
@@ -330,30 +331,42 @@ def atlas_pixel_report(UV, FUV, chart, resolution, padding):
     # the narrowest signed type that holds every id and the two backgrounds (-1, its maximum):
     # the two label images are the report's largest arrays (2 x 8 MB at 2048 instead of 2 x 16)
     lab = chart.astype(np.int16 if len(chart) == 0 or int(chart.max()) < np.iinfo(np.int16).max else np.int32)
-    # one chart alone never overlaps (its two label images agree on every window), so only
-    # the covered pixels are needed; the (pixel, face) pairs are folded in chunk by chunk,
-    # never held (a fan of slivers has many per pixel)
+    # one label image: -1 no chart, c the one chart c, `multi` two or more (the report's
+    # largest array: 8 MB at 2048 in int16); the (pixel, face) pairs are folded in chunk by
+    # chunk, never held (a fan of slivers has many per pixel)
     several = bool(len(lab)) and bool((lab != lab[0]).any())
-    big = np.iinfo(lab.dtype).max
-    covered = np.zeros(R * R, dtype=bool)
-    if several:
-        hi = np.full(R * R, -1, dtype=lab.dtype)
-        lo = np.full(R * R, big, dtype=lab.dtype)
+    multi = np.iinfo(lab.dtype).max
+    if several and int(lab.max()) >= multi:
+        lab = chart.astype(np.int32)
+        multi = np.iinfo(np.int32).max
+    L = np.full(R * R, -1, dtype=lab.dtype if several else np.int8)
     for t, pix in pixel_chunks(UV, FUV, R, chunk=REPORT_CHUNK):
-        covered[pix] = True
-        if several:
-            np.maximum.at(hi, pix, lab[t])
-            np.minimum.at(lo, pix, lab[t])
-    covered = covered.reshape(R, R)
+        if not several:
+            L[pix] = 0
+            continue
+        order = np.argsort(pix, kind="stable")
+        q, c = pix[order], lab[t][order]
+        starts = np.flatnonzero(np.r_[True, q[1:] != q[:-1]])
+        at = q[starts]
+        lo_c, hi_c = np.minimum.reduceat(c, starts), np.maximum.reduceat(c, starts)
+        old = L[at]
+        L[at] = np.where((lo_c != hi_c) | ((old >= 0) & (old != lo_c)), multi, lo_c)
+    L = L.reshape(R, R)
     overlapping = 0
     if several:
-        hi = hi.reshape(R, R)
-        lo = lo.reshape(R, R)
-        # the two filtered images row block by row block, folded into the count at once
+        # over a (2p+1)^2 window: the largest label (a `multi` pixel the largest of all), and
+        # the smallest with no chart counted as `multi` and `multi` as -1: they differ exactly
+        # when two charts, or a pixel of two, lie in the window
         size = 2 * p + 1
-        for (a, b, H), (_, _, L) in zip(square_blocks(hi, size, -1, "max"), square_blocks(lo, size, big, "min")):
-            overlapping += int(np.count_nonzero(covered[a:b] & (H > L)))
-        hi = lo = None  # freed before the centre bitmap
+
+        def low(rows):
+            return np.where(rows < 0, multi, np.where(rows == multi, -1, rows)).astype(L.dtype)
+
+        for (a, b, H), (_, _, Lo) in zip(square_blocks(L, size, -1, "max"),
+                                         square_blocks(L, size, multi, "min", view=low)):
+            overlapping += int(np.count_nonzero((L[a:b] >= 0) & (H > Lo)))
+    covered_pixels = int(np.count_nonzero(L >= 0))
+    L = None  # freed before the centre bitmap
     used = np.zeros(len(UV), dtype=bool)  # (a mask: a sort of every corner costs more)
     used[FUV.ravel()] = True
     Q = np.asarray(UV, dtype=np.float64)[used]
@@ -363,5 +376,5 @@ def atlas_pixel_report(UV, FUV, chart, resolution, padding):
         "overlapping_pixels": overlapping,
         "utilization": util,
         "out_of_bounds": oob,
-        "covered_pixels": int(np.count_nonzero(covered)),
+        "covered_pixels": covered_pixels,
     }

@@ -43,10 +43,12 @@ def square_min(A, size, cval=0):
 BLOCK_ROWS = 256
 
 
-def square_blocks(A, size, cval=0, kind="max"):
+def square_blocks(A, size, cval=0, kind="max", view=None):
     """`square_max` (or, `kind` "min", `square_min`) of a 2D array, one block of rows at a time.
 
-    For folding the filtered image into a count without holding it whole.
+    For folding the filtered image into a count without holding it whole. `view`, if given,
+    maps each block of rows of `A` to the values filtered (`cval` is in those values): a
+    second image derived from `A` without holding it whole either.
 
     Yields
     ------
@@ -62,10 +64,10 @@ def square_blocks(A, size, cval=0, kind="max"):
     for a in range(0, n, BLOCK_ROWS):
         b = min(a + BLOCK_ROWS, n)
         lo, hi = max(a - r, 0), min(b + r, n)
-        S = A[lo:hi]
+        S = A[lo:hi] if view is None else view(A[lo:hi])
         if a - r < 0 or b + r > n:  # rows outside the array are `cval`
-            S = np.concatenate([np.full((lo - (a - r),) + A.shape[1:], cval, A.dtype), S,
-                                np.full(((b + r) - hi,) + A.shape[1:], cval, A.dtype)])
+            S = np.concatenate([np.full((lo - (a - r),) + A.shape[1:], cval, S.dtype), S,
+                                np.full(((b + r) - hi,) + A.shape[1:], cval, S.dtype)])
         yield a, b, window(window(S, size, 1, cval), size, 0, cval)[r:r + (b - a)]
 
 

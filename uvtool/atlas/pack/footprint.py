@@ -550,9 +550,9 @@ class Charts:
         return dims, runs
 
 
-#: (triangle, pixel) triples rasterized at once: a quarter of `uvtool.raster.spans.CHUNK`
-#: (temporaries of about 20 MB instead of 70 at every scale trial, for no measurable time)
-_CHUNK = 1 << 17
+#: (triangle, pixel) triples rasterized at once: a sixteenth of `uvtool.raster.spans.CHUNK`
+#: (temporaries of about 5 MB instead of 70 at every scale trial, for no measurable time)
+_CHUNK = 1 << 15
 #: row crossings of boundary segments handled at once by the winding count of `footprints`
 _CROSSINGS = 1 << 18
 
