@@ -128,13 +128,15 @@ def test_split_normals_on_smooth_shading_are_seams_flat_shading_is_not(tmp_path,
     from conftest import run
 
     n, rows = _tube_obj(tmp_path / "s.obj", split=(0, 8))
-    code, _, err = run(capfd, "unwrap", tmp_path / "s.obj", "-o", tmp_path / "o.obj", "--chart-ids", tmp_path / "c.txt")
+    code, _, err = run(capfd, "unwrap", tmp_path / "s.obj", "-o", tmp_path / "o.obj",
+                       "--chart-ids", tmp_path / "c.txt")
     assert code == 0, err
     ids = np.loadtxt(tmp_path / "c.txt", dtype=int)
     assert _charts_across(ids, n, rows, 0) and _charts_across(ids, n, rows, 8)
     assert len(np.unique(ids)) == 2  # the two halves between the marked edges
     # flat shading: every edge splits its normals; the band is not cut into facets
     _tube_obj(tmp_path / "f.obj", flat=True)
-    code, _, err = run(capfd, "unwrap", tmp_path / "f.obj", "-o", tmp_path / "o2.obj", "--chart-ids", tmp_path / "c2.txt")
+    code, _, err = run(capfd, "unwrap", tmp_path / "f.obj", "-o", tmp_path / "o2.obj",
+                       "--chart-ids", tmp_path / "c2.txt")
     assert code == 0, err
     assert len(np.unique(np.loadtxt(tmp_path / "c2.txt", dtype=int))) <= 2
