@@ -49,10 +49,12 @@ ROWS_MIN_CHARTS = 1000
 #: (box area over used area assumed at the first scale, trials, stop ratio)
 _SEARCH = {"grid": (0.70, 8, 1.01), "skyline": (0.8, 12, 1.003), "rows": (1.1, 3, 1.004)}
 #: the grid strategy's coarse scale search places on cells of R // COARSE_CELLS pixels, then
-#: REFINE_TRIALS scales on the fine cells (up to REFINE_MAX for few charts: about
-#: REFINE_WORK chart placements), until a fit and a failure are within REFINE_TOL (a scale
-#: 1% short is 2% of utilization)
+#: REFINE_TRIALS scales on the fine cells, up to REFINE_MAX while they cost about
+#: REFINE_WORK chart placements (a fine trial: one per chart, and one per REFINE_CELLS cells
+#: of footprint rasterized), until a fit and a failure are within REFINE_TOL (a scale 1%
+#: short is 2% of utilization)
 COARSE_CELLS, REFINE_TRIALS, REFINE_MAX, REFINE_WORK, REFINE_TOL = 256, 2, 6, 200, 1.002
+REFINE_CELLS = 25000
 #: the fine search starts at this share of the scale the coarse result predicts there
 FINE_START = 0.99
 #: placement configurations tried: (order `placement_order`, key weight `kw` of
@@ -189,6 +191,8 @@ def pack_chart_arrays(charts, resolution=2048, padding=4, texels_per_unit=None, 
             height, place = skyline.place(order, profs, R)
             return height, (s, [p[0] for p in profs], place)
         gc = cell["g"]
+        if ch.n == 1:  # (a disk's chart: no footprint, no occupancy tables)
+            return _one_chart(ch, s, r, R, gc)
         if cache.get("s") != (s, gc):
             dims0 = ch.dims(s, r, 0, gc)
             big = np.flatnonzero(dims0[:, 0] * dims0[:, 1] > TURN_AREA * R * R)
@@ -258,7 +262,10 @@ def pack_chart_arrays(charts, resolution=2048, padding=4, texels_per_unit=None, 
             # cells: 5-15%), less what the coarse search left short of its height
             gain = math.sqrt(_box_area(ch, t.best_s, r, coarse) / _box_area(ch, t.best_s, r, g))
             start = t.best_s * min(1.15, max(1.005, FINE_START * gain * math.sqrt(R / max(t.best_h, 1))))
-        refine = max(REFINE_TRIALS, min(REFINE_MAX, REFINE_WORK // max(ch.n, 1)))
+        refine = REFINE_TRIALS
+        if start is not None:  # a fine trial places n charts on footprints rasterized anew
+            work = ch.n + _box_area(ch, t.best_s, r, g) / (g * g) / REFINE_CELLS
+            refine = max(REFINE_TRIALS, min(REFINE_MAX, int(REFINE_WORK // work)))
         best, best_h, trials = _search_scale(attempt, ch, R, r, fill, max_trials if start is None else refine,
                                               tol if start is None else REFINE_TOL, size=R_user, extra=extra,
                                               padding=pad, start=start, trials=fine)
@@ -267,6 +274,26 @@ def pack_chart_arrays(charts, resolution=2048, padding=4, texels_per_unit=None, 
     UV, info = _finish(ch, s, r, R_user, dims, place, best_h, trials, shift)
     info["strategy"] = strategy
     return UV, info
+
+
+def _one_chart(ch, s, r, R, g):
+    """`attempt` for a single chart: at (0, 0), turned so that its centre of mass is lowest,
+    as `uvtool.atlas.pack.grid.place` places the first chart on the empty atlas (the mass
+    taken at the mean of the vertices instead of the footprint's cells: no rasterization).
+
+    Returns the height used (``inf`` if no turn fits) and ``(s, dims, place)``."""
+    dims = [ch.dims(s, r, v, g) for v in range(len(ch.variants))]
+    W, H = (int(x) for x in dims[0][0])
+    cx, cy = ch.variants[0][1].mean(axis=0) * s + (r + 0.5) if len(ch.V) else (0.0, 0.0)
+    # (row of the centre of mass, height, width) of each quarter turn (`grid.turned_runs`)
+    turns = [(cy, H, W), (cx, W, H), (H - cy, H, W), (W - cx, W, H)]
+    fit = [k for k, (_, h, w) in enumerate(turns) if h <= R and w <= R]
+    place = np.zeros((1, 4), dtype=np.int64)
+    if not fit:
+        return math.inf, (s, dims, place)
+    k = min(fit, key=lambda i: turns[i][0])
+    place[0, 2] = k
+    return turns[k][1], (s, dims, place)
 
 
 def _misfit(s, largest, reason, R, pad):
