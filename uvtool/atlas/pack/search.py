@@ -55,7 +55,7 @@ _SEARCH = {"grid": (0.70, 8, 1.01), "skyline": (0.8, 12, 1.003), "rows": (1.1, 3
 #: short is 2% of utilization)
 COARSE_CELLS, REFINE_TRIALS, REFINE_MAX, REFINE_WORK, REFINE_TOL = 256, 2, 6, 200, 1.002
 #: (fewer fine trials for large footprints, REFINE_CELLS 25000: 21 of the 30 shared assets at
-#: xatlas's utilization or above and 1.69x its whole-process time; 200000: 25 of 30, 1.89x)
+#: xatlas's utilization or above and 1.69x its whole-process time; 200000: 25 of 30, 1.82x)
 REFINE_CELLS = 200000
 #: the fine search starts at this share of the scale the coarse result predicts there
 FINE_START = 0.99
