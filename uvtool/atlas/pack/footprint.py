@@ -174,6 +174,9 @@ def _boundary_segments(F, n_vertices):
 #: near-ties of `_rect_angle` are rescored by projecting every hull vertex up to this many
 #: (vertex, angle) pairs
 _EXACT_TIES = 1 << 20
+#: projections of the near-ties made this many at a time (a round 1000-vertex chart: 24 MB of
+#: temporaries at once before, 2 MB now; the same scores)
+_TIES_BLOCK = 1 << 17
 
 
 def _rect_angle(P, square=False):
@@ -207,11 +210,14 @@ def _rect_angle(P, square=False):
     # that is the quadratic work avoided (a round chart: every angle is a near-tie)
     near = np.flatnonzero(score <= score.min() * (1 + 1e-9))
     if len(near) * len(H) <= _EXACT_TIES:
-        cs, sn = np.cos(t[near]), np.sin(t[near])
-        x = H[:, :1] * cs - H[:, 1:] * sn
-        y = H[:, :1] * sn + H[:, 1:] * cs
-        w, h = x.max(0) - x.min(0), y.max(0) - y.min(0)
-        score[near] = np.maximum(w, h) if square else w * h
+        step = max(1, _TIES_BLOCK // len(H))  # (hull x angles) projections of a few MB at a time
+        for b in range(0, len(near), step):
+            nb = near[b:b + step]
+            cs, sn = np.cos(t[nb]), np.sin(t[nb])
+            x = H[:, :1] * cs - H[:, 1:] * sn
+            y = H[:, :1] * sn + H[:, 1:] * cs
+            w, h = x.max(0) - x.min(0), y.max(0) - y.min(0)
+            score[nb] = np.maximum(w, h) if square else w * h
     best, best_t = np.inf, 0.0
     for c0 in range(0, len(t), 512):  # blocks of 512 as the projections were once made: the same ties
         k = c0 + int(np.argmin(score[c0:c0 + 512]))
