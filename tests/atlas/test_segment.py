@@ -140,3 +140,43 @@ def test_split_normals_on_smooth_shading_are_seams_flat_shading_is_not(tmp_path,
                        "--chart-ids", tmp_path / "c2.txt")
     assert code == 0, err
     assert len(np.unique(np.loadtxt(tmp_path / "c2.txt", dtype=int))) <= 2
+
+
+def test_steep_edges_of_a_dense_terrain_are_noise_the_creases_of_a_dense_box_are_not():
+    from uvtool.atlas.segment import noise_creases, pair_cosines
+
+    def hard_and_noise(V, F):
+        p = manifold_pieces(V, F)
+        Vp = V[p.vertex]
+        hard = hard_pairs(Vp, p.F, p.glued, 60.0, cos=pair_cosines(Vp, p.F, p.glued))
+        piece = p.labels[p.glued[:, 0]]
+        dense = np.bincount(p.labels) > 25_000
+        return hard, noise_creases(Vp, p.glued_edge, hard, piece, dense)
+
+    # a 28,322-face terrain with five one-vertex spikes: steep edges, a tiny share of the length
+    V, F = grid(120, 120)
+    for k in (1000, 3000, 5000, 7000, 9000):
+        V[k, 2] = 3.0
+    hard, noise = hard_and_noise(V, F)
+    assert hard.sum() > 0 and np.array_equal(noise, hard)
+    # a box of 6 x 2 x 70^2 = 58,800 faces: its 12 crease lines are about 1% of the edge length
+    n = 70
+    t = np.linspace(-1, 1, n + 1)
+    Vs, Fs = [], []
+    for axis in range(3):
+        for sign in (-1.0, 1.0):
+            u, v = np.meshgrid(t, t, indexing="ij")
+            P = np.zeros((n + 1, n + 1, 3))
+            P[..., axis] = sign
+            P[..., (axis + 1) % 3], P[..., (axis + 2) % 3] = u, v
+            i = np.arange((n + 1) ** 2).reshape(n + 1, n + 1) + sum(len(x) for x in Vs)
+            q = np.stack([i[:-1, :-1], i[1:, :-1], i[1:, 1:], i[:-1, 1:]], -1).reshape(-1, 4)
+            tri = np.r_[q[:, [0, 1, 2]], q[:, [0, 2, 3]]]
+            Fs.append(tri if sign > 0 else tri[:, ::-1])
+            Vs.append(P.reshape(-1, 3))
+    from uvtool.atlas.preprocess import weld_coincident
+
+    V = np.concatenate(Vs)
+    w = weld_coincident(V)
+    hard, noise = hard_and_noise(V, w[np.concatenate(Fs)])
+    assert hard.sum() >= 12 * n and not noise.any()

@@ -26,7 +26,8 @@ from . import coarse as _coarse
 from .charts import disk_faces, flatten_chart, local_mesh, triangle_charts
 from .coarse import COARSE_ABOVE, coarse_parts, interpolate_map, simplify
 from .preprocess import manifold_pieces, weld_coincident
-from .segment import HARD_ANGLE, bisect, dual_graph, feature_regions, hard_pairs, pair_cosines, quad_partners
+from .segment import (HARD_ANGLE, bisect, dual_graph, feature_regions, hard_pairs, noise_creases, pair_cosines,
+                      quad_partners)
 
 #: Default bound on each chart's Sander L2 stretch.
 MAX_STRETCH = 1.05
@@ -42,6 +43,11 @@ PLANAR_TILT = 1e-4
 #: is lost to packing), from `MIN_SHAPE_SPLIT` faces on (0.5 -> 0.65: on the shared assets
 #: 63% -> 73% of them at least xatlas's utilization, benchmarks/assets.py)
 MIN_COMPACTNESS = 0.65
+#: pieces of more faces than this are dense (scans, terrains): there the angle's hard edges count
+#: only where they are a real share of the edge length (`uvtool.atlas.segment.noise_creases`;
+#: a rough 50k-face terrain's scattered steep edges cut it into 31 charts, against 1 and 17 for
+#: xatlas). A 20k-face mechanical part (rocker-arm) keeps its few hard edges on seams below it.
+DENSE_PIECE = 25_000
 MIN_SHAPE_SPLIT = 4
 #: ... and only charts of more than this share of the mesh's area: the space around small ones
 #: is small, and thin curved parts (chair legs, cables) would be cut into hundreds of pieces
@@ -379,7 +385,14 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
     # so are small pieces whose glued pairs form a tree (strips, quads): unfolded in bulk
     pairs = np.bincount(pieces.labels[pieces.glued[:, 0]], minlength=len(sizes)) if len(pieces.glued) else 0
     cos = pair_cosines(Vp, Fp, pieces.glued) if len(pieces.glued) else np.zeros(0)  # (one normal pass for all)
-    hard = hard_pairs(Vp, Fp, pieces.glued, hard_angle, groups, cos=cos, corner_keys=corner_keys)
+    hard = hard_pairs(Vp, Fp, pieces.glued, hard_angle, cos=cos)
+    # in a dense piece (a scan, a terrain) steep edges that are a tiny share of its edge length
+    # are noise, not the creases of a model: there the angle makes no seam
+    dense = sizes > DENSE_PIECE
+    if len(hard) and dense.any():
+        hard &= ~noise_creases(Vp, pieces.glued_edge, hard, pieces.labels[pieces.glued[:, 0]], dense)
+    # material borders and split normals: what the file says, kept everywhere
+    hard |= hard_pairs(Vp, Fp, pieces.glued, 180.0, groups, corner_keys=corner_keys)
     # pieces cut at hard edges, whose charts all meet the stretch bound: all but the large ones
     # (scans: their sharp edges and small stretched patches are noise, `MIN_STRETCH_SPLIT`)
     fine = sizes <= COARSE_ABOVE if coarse else np.full(len(sizes), strict)

@@ -70,6 +70,35 @@ def hard_pairs(V, F, glued, hard_angle=HARD_ANGLE, groups=None, cos=None, corner
     return hard
 
 
+#: hard edges of a dense piece are noise when their length is less than this share of its
+#: edges' (measured: scans and a terrain 0.10-0.13%, a CAD part 3.2%, featuretype 6.3%)
+MIN_CREASE_SHARE = 0.005
+
+
+def noise_creases(V, glued_edge, hard, piece, dense):
+    """Hard glued pairs of the `dense` pieces whose hard edges are under `MIN_CREASE_SHARE` of
+    the piece's glued edge length.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    glued_edge : (g, 2) int64
+    hard : (g,) bool
+    piece : (g,) int64
+        The piece of each pair.
+    dense : (p,) bool
+
+    Returns
+    -------
+    (g,) bool
+    """
+    L = np.linalg.norm(V[glued_edge[:, 0]] - V[glued_edge[:, 1]], axis=1)
+    total = np.bincount(piece, L, minlength=len(dense))
+    crease = np.bincount(piece, L * hard, minlength=len(dense))
+    noise = dense & (crease < MIN_CREASE_SHARE * total)
+    return hard & noise[piece]
+
+
 #: a corner whose normal is within this many degrees of its face's is flat-shaded
 FLAT_NORMAL_DEGREES = 5.0
 
