@@ -363,6 +363,18 @@ def test_deformed_gltf_positions_are_written_in_mesh_coordinates(tmp_path):
     assert np.array_equal(back.F, m.F) and np.allclose(back.V, V, atol=1e-5)
 
 
+def test_group_by_with_one_group_is_one_atlas(tmp_path):
+    """A file of one mesh grouped by mesh: one atlas, listed as one group."""
+    from conftest import SAMPLES
+
+    glb, out, rep = tmp_path / "t.glb", tmp_path / "g.glb", tmp_path / "r.json"
+    unwrap([SAMPLES / "torus.obj", "-o", glb])
+    unwrap([glb, "-o", out, "--group-by", "mesh", "--report", rep])
+    r = json.loads(rep.read_text())
+    assert len(r["groups"]) == 1 and r["groups"][0]["charts"] == r["charts"] > 1
+    assert r["groups"][0]["utilization"] == r["utilization"] and r["guarantees"]["overlapping_pixels"] == 0
+
+
 @pytest.mark.parametrize("group_by, count", [("mesh", 2), ("material", 3)])
 def test_group_by_gives_one_atlas_per_group(tmp_path, group_by, count):
     """`--group-by`: every mesh (or material) fills its own [0, 1]^2, checked per group from the

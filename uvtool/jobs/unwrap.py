@@ -266,6 +266,8 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
             part.vertices, part.name = used, names[int(g)] if 0 <= g < len(names) else str(g)
             parts.append((faces, part))
     F_all, UV, FUV, dropped, face_group = _merge_parts(len(mesh.F), parts)
+    if groups is not None and face_group is None:  # (one group: the report lists it all the same)
+        face_group = np.zeros(len(F_all), dtype=np.int64)
     lay = parts[0][1].lay
     repairs = list(mesh.notes) + [r for _, p in parts for r in p.repairs]
     notes = [n for _, p in parts for n in p.notes]
