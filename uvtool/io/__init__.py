@@ -1,4 +1,4 @@
-"""All file input and output: meshes (OBJ by uvtool's own parser, the rest through trimesh),
+"""All file input and output: meshes (OBJ and glTF by uvtool's own parsers, the rest through trimesh),
 images (OpenImageIO), reports and handle files; every write atomic. Imports nothing of uvtool
 but `errors` and `registry`.
 
@@ -14,6 +14,7 @@ _EXPORTS = {
     "output_transaction": "atomic",
     "MeshData": "read", "read_mesh": "read",
     "ObjAsset": "obj_asset", "read_obj_asset": "obj", "write_obj_asset": "obj_asset",
+    "GltfAsset": "gltf", "read_gltf_asset": "gltf", "write_gltf_asset": "gltf",
     "write_json": "write", "write_lines": "write", "write_mesh": "write", "write_obj": "write",
     "write_ply": "write", "write_text": "write",
 }
