@@ -29,8 +29,10 @@ from .window import square_blocks
 
 
 #: triangles set up at once: the per-triangle scan setup (a few hundred bytes each) of a
-#: million boundary pieces or sliver triangles would otherwise take gigabytes
-TRIANGLE_BLOCK = 1 << 16
+#: million boundary pieces or sliver triangles would otherwise take gigabytes; at 1 << 14 it is
+#: about 5 MB (a 1000-triangle soup's footprints, 100k boundary pieces: 89 -> 76 MB at peak),
+#: for no measurable time
+TRIANGLE_BLOCK = 1 << 14
 #: (face, pixel) pairs per chunk in `atlas_pixel_report`: its temporaries are then about
 #: 5 MB (at 1 << 17, 20 MB; at 1 << 19, 60 MB): the peak of a small run (a 100-face fan:
 #: 91 -> 78 MB) for 10% of the report's time on a 200k-face grid (a hundred chunks at 2048)
