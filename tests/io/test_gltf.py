@@ -403,3 +403,14 @@ def test_group_by_gives_one_atlas_per_group(tmp_path, group_by, count):
     assert (lo < hi).all()
     whole = atlas_pixel_report(m.UV, m.F, ids, 2048, 4)
     assert whole["overlapping_pixels"] > 0  # (not one atlas: the check per group is needed)
+
+
+def test_uv_channel_needs_gltf_in_and_out(tmp_path, capfd):
+    """Refused before any work (exit 2, nothing written) for an OBJ input or an OBJ output."""
+    from conftest import SAMPLES, run
+
+    glb = tmp_path / "t.glb"
+    unwrap([SAMPLES / "torus.obj", "-o", glb])
+    for src, out in ((SAMPLES / "torus.obj", tmp_path / "a.glb"), (glb, tmp_path / "b.obj")):
+        code, _, err = run(capfd, "unwrap", src, "-o", out, "--uv-channel", "1")
+        assert code == 2 and "--uv-channel 1 needs a glTF input" in err and not out.exists()

@@ -126,9 +126,7 @@ def normal_keys(V, F, N):
     if not has.any():
         return keys
     _, ids = np.unique(np.round(N[has] * 1e5).astype(np.int64), axis=0, return_inverse=True)
-    fn = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
-    with np.errstate(invalid="ignore", divide="ignore"):
-        fn = fn / np.linalg.norm(fn, axis=1, keepdims=True)
+    fn = face_normals(V, F)
     # (either orientation: a face wound against its normals is still flat-shaded)
     # a face is flat-shaded when all its corners carry its own normal (a face beside a hard
     # edge of smooth shading has the edge's corners so, and its others not)

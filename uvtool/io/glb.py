@@ -1,7 +1,8 @@
 """Binary glTF 2.0 (.glb) output of a UV-mapped mesh with an embedded texture, written by hand.
 
 glTF stores one UV per vertex, so vertices are split where their corners' UVs differ: the
-input's vertices first, in order, then the copies (`uvtool.io.seams.split_at_seams`). glTF's texture origin is the top-left corner of the image
+input's vertices first, in order, then the copies (`uvtool.io.seams.split_at_seams`). glTF's
+texture origin is the top-left corner of the image
 (its v axis points down), so TEXCOORD_0 holds ``(u, 1 - v)``: a texture array
 whose row 0 is the top of the image then shows as it does with the OBJ/OpenGL
 convention (v up) used everywhere else in uvtool.

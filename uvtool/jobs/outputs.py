@@ -36,7 +36,8 @@ def write_mesh_output(path, V, F, UV=None, FUV=None, header=None, asset=None, dr
     dropped_faces : (d,) int64, optional
         Asset triangles not in `F` (duplicates the repair left out).
     uv_channel : int
-        A glTF asset's texture coordinate set the UVs go to (others: 0 only).
+        A glTF asset's texture coordinate set the UVs go to (the caller checks that input and
+        output are glTF: `uvtool.jobs.unwrap.unwrap_file`, before any work).
     checker : bool
         A glTF asset: also give the unwrapped primitives a checker material (an output
         without an asset always has one where the format embeds a texture).
@@ -46,12 +47,7 @@ def write_mesh_output(path, V, F, UV=None, FUV=None, header=None, asset=None, dr
     notes : list of str
         What the asset writer could not keep as it was (empty for other writers).
     """
-    kept = asset is not None and keeps_asset(path, asset)
-    if uv_channel and not (kept and type(asset).__name__ == "GltfAsset"):
-        from ..errors import InputError
-
-        raise InputError(f"--uv-channel {uv_channel} needs a glTF input and a .glb output", path)
-    if kept:
+    if asset is not None and keeps_asset(path, asset):
         ids = None
         if dropped_faces is not None and len(dropped_faces):
             ids = np.delete(np.arange(len(asset.F)), np.asarray(dropped_faces, dtype=np.int64))

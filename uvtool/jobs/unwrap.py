@@ -266,8 +266,6 @@ def unwrap_file(inp, out, method=None, options=None, report=None, atlas=False, m
             part.vertices, part.name = used, names[int(g)] if 0 <= g < len(names) else str(g)
             parts.append((faces, part))
     F_all, UV, FUV, dropped, face_group = _merge_parts(len(mesh.F), parts)
-    if groups is not None and face_group is None:  # (one group: the report lists it all the same)
-        face_group = np.zeros(len(F_all), dtype=np.int64)
     lay = parts[0][1].lay
     repairs = list(mesh.notes) + [r for _, p in parts for r in p.repairs]
     notes = [n for _, p in parts for n in p.notes]
@@ -430,8 +428,8 @@ def _lay_out(inp, mesh, materials, cfg):
 def _merge_parts(m, parts):
     """The file's faces (duplicates left out, file order), UVs and per-corner indices of the
     parts' atlases together, the file faces left out, and the group of each written face
-    (None for one part)."""
-    if len(parts) == 1:
+    (None for the whole file as one part, not grouped)."""
+    if len(parts) == 1 and parts[0][1].vertices is None:
         p = parts[0][1]
         return p.F, p.UV, p.FUV, p.dropped, None
     F_out = np.zeros((m, 3), dtype=np.int64)

@@ -373,16 +373,6 @@ def place(order, fps, R, g=1, kw=1.0, turned=None):
     Rc = R // g
     place = np.zeros((len(order), 4), dtype=np.int64)
     turned = {} if turned is None else turned
-    if len(order) == 1:  # on the empty atlas: at (0, 0), in its orientation of the lowest key
-        c = int(order[0])
-        opts = turned.get((c, kw))
-        if opts is None:
-            opts = turned[c, kw] = _orientations(c, fps, Rc, g, kw)
-        if not opts:
-            return math.inf, place
-        k, v, _, _, h, _ = min(opts, key=lambda o: o[5])  # (the first of equal keys, as `_best`)
-        place[c] = (0, 0, k, v)
-        return g * h, place
     atlas = Atlas(Rc)
     dims0 = fps[0][0]
     total = float((dims0[:, 0] * dims0[:, 1]).sum())
