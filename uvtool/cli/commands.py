@@ -12,6 +12,7 @@ COMMANDS = {
     "morph": "uvtool.cli.morph:morph",
     "deform": "uvtool.cli.deform:deform",
     "transfer": "uvtool.cli.transfer:transfer",
+    "bake": "uvtool.cli.bake:bake",
     "batch": "uvtool.cli.batch:batch",
 }
 

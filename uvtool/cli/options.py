@@ -37,8 +37,9 @@ def output_option(kind="mesh"):
 
 
 RESOLUTION = click.option("--resolution", type=click.IntRange(64, 16384), default=2048, show_default=True,
-                          help="Atlas size in pixels: the grid of the padding, of the pixel-level overlap "
-                               "check and of utilization (512-8192 typical).")
+                          help="Texture size in pixels (square): for an atlas the grid of the padding, of the "
+                               "pixel-level overlap check and of utilization; for bake the maps' size "
+                               "(512-8192 typical).")
 PADDING = click.option("--padding", type=click.IntRange(0, 64), default=4, show_default=True,
                        help="Pixels kept free between charts; charts closer than this count as overlapping.")
 REPORT = click.option("--report", type=click.Path(dir_okay=False), default=None, metavar="JSON",

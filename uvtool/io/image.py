@@ -31,13 +31,15 @@ def to_uint8(img):
     return np.rint(np.clip(np.asarray(img, dtype=np.float64), 0.0, 1.0) * 255.0).astype(np.uint8)
 
 
-def write_image(path, img):
+def write_image(path, img, bits=8):
     """Write an image atomically; the format follows the extension.
 
     Parameters
     ----------
     path : str or path-like
     img : (h, w, c) float in [0, 1] or uint8, c in {1, 3, 4}; or (h, w)
+    bits : {8, 16}
+        Integer depth of PNG and TIFF (``rint(65535 x)`` at 16); EXR is always float32.
 
     Raises
     ------
@@ -55,7 +57,15 @@ def write_image(path, img):
     a = np.asarray(img)
     if a.ndim == 2:
         a = a[..., None]
-    if IMAGE_FORMATS[ext]:
+    if bits not in (8, 16):
+        raise InputError(f"image depth must be 8 or 16 bits, got {bits}", path)
+    if bits == 16 and ext in (".jpg", ".jpeg"):
+        raise InputError("JPEG has no 16-bit images (use PNG, TIFF or EXR)", path)
+    if IMAGE_FORMATS[ext] and bits == 16:
+        data = (np.rint(np.clip(np.asarray(a, dtype=np.float64) / (255.0 if a.dtype == np.uint8 else 1.0), 0, 1)
+                        * 65535.0).astype(np.uint16))
+        fmt = oiio.UINT16
+    elif IMAGE_FORMATS[ext]:
         data = a if a.dtype == np.uint8 else to_uint8(a)
         fmt = oiio.UINT8
     else:
@@ -112,7 +122,7 @@ def _quiet_stderr():
 
 
 def read_image(path):
-    """Read an image as an array (h, w, c), uint8 for 8-bit files, float32 otherwise."""
+    """Read an image as an array (h, w, c): uint8 or uint16 for 8- and 16-bit files, float32 otherwise."""
     import OpenImageIO as oiio
 
     path = os.fspath(path)
@@ -123,7 +133,8 @@ def read_image(path):
         raise InputError(f"cannot read image: {oiio.geterror()}", path)
     try:
         spec = inp.spec()
-        fmt = oiio.UINT8 if spec.format == oiio.UINT8 else oiio.FLOAT
+        fmt = (oiio.UINT8 if spec.format == oiio.UINT8 else oiio.UINT16 if spec.format == oiio.UINT16
+               else oiio.FLOAT)
         data = inp.read_image(fmt)
     finally:
         inp.close()

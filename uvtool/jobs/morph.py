@@ -1,16 +1,15 @@
 """`uvtool morph` on files: read the keys, make the frames, write them and a report."""
 
-import contextlib
 import os
 
 import numpy as np
 
-from ..errors import InputError, OutputError, ProcessingError
+from ..errors import InputError, ProcessingError
 from ..io import output_transaction, read_mesh
 from ..geometry.measures import signed_volume, surface_area
 from ..morph.common import check_keys, check_weights, frame_times, path_weights
 from ..morph.registry import MORPH_METHODS
-from .outputs import keeps_asset, unkept_asset_note, write_mesh_output
+from .outputs import check_output_folder, keeps_asset, output_folder, unkept_asset_note, write_mesh_output
 from .report import Clock, check_outputs, file_header, finish, header, transactional
 
 
@@ -135,38 +134,16 @@ def morph_files(inputs, outdir, frames=None, times=None, weights=None, method=No
     if prefix != os.path.basename(prefix) or not prefix:
         raise InputError(f"frame prefix {prefix!r} must be a plain file name")
     outdir = os.fspath(outdir)
-    if os.path.exists(outdir) and not os.path.isdir(outdir):
-        raise InputError("output exists and is not a folder", outdir)
-    parent = os.path.dirname(outdir) or os.curdir  # as the system resolves it (no normalizing)
-    if not os.path.isdir(parent):
-        raise InputError("folder of the output folder does not exist", outdir)
     plan = _frame_plan(len(inputs), frames, times, weights, path)
     names = [os.path.join(outdir, f"{prefix}_{i:04d}.{fmt}") for i in range(len(plan))]
-    if os.path.isdir(outdir):
-        check_outputs(*names, report, inputs=inputs)
-    else:
-        check_outputs(report, inputs=inputs)
-        if not os.access(parent, os.W_OK | os.X_OK):
-            raise InputError("folder of the output folder is not writable", outdir)
+    check_output_folder(outdir, names, report, inputs)
     meshes = [read_mesh(p, with_uv=(i == 0), asset=(i == 0 and keeps_asset(names[0]))) for i, p in enumerate(inputs)]
     check_keys([(m.V, m.F) for m in meshes], [str(p) for p in inputs])
     clock.lap("read")
-    created = not os.path.isdir(outdir)
-    if created:
-        try:
-            os.mkdir(outdir)
-        except OSError as exc:
-            raise OutputError(f"cannot create the output folder: {exc.strerror}", outdir) from None
-    try:
-        # frames are written (to temporaries, renamed at the end) as they are made: memory
-        # holds one frame, whatever their number
-        with output_transaction():
-            return _frames(meshes, plan, names, method, path, inputs, outdir, report, options, progress, clock)
-    except BaseException:
-        if created:  # leave no (empty) folder behind
-            with contextlib.suppress(OSError):
-                os.rmdir(outdir)
-        raise
+    # frames are written (to temporaries, renamed at the end) as they are made: memory holds
+    # one frame, whatever their number
+    with output_folder(outdir), output_transaction():
+        return _frames(meshes, plan, names, method, path, inputs, outdir, report, options, progress, clock)
 
 
 def _frames(meshes, plan, names, method, path, inputs, outdir, report, options, progress, clock):

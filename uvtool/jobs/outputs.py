@@ -3,10 +3,12 @@ embed an image (GLB) the checker texture, so that the UVs show in any viewer. An
 its asset (`read_mesh(..., asset=True)`) is written back as that asset when the output is an
 OBJ too (`uvtool.io.obj_asset`: normals, materials, groups, polygons and comments kept)."""
 
+import contextlib
 import os
 
 import numpy as np
 
+from ..errors import InputError, OutputError
 from ..io import MESH_WRITERS, write_mesh
 from ..io.formats import extension
 
@@ -24,6 +26,44 @@ def numbered_paths(out, count):
         return [out]
     stem, ext = os.path.splitext(out)
     return [f"{stem}_{k:04d}{ext}" for k in range(1, count + 1)]
+
+
+def check_output_folder(outdir, names, report=None, inputs=()):
+    """Before any work: `outdir` is a folder or can be made one, and `names` (its files) and
+    `report` can be written there (`uvtool.jobs.report.check_outputs`)."""
+    from .report import check_outputs
+
+    outdir = os.fspath(outdir)
+    if os.path.exists(outdir) and not os.path.isdir(outdir):
+        raise InputError("output exists and is not a folder", outdir)
+    parent = os.path.dirname(outdir) or os.curdir  # as the system resolves it (no normalizing)
+    if not os.path.isdir(parent):
+        raise InputError("folder of the output folder does not exist", outdir)
+    if os.path.isdir(outdir):
+        check_outputs(*names, report, inputs=inputs)
+    else:
+        check_outputs(report, inputs=inputs)
+        if not os.access(parent, os.W_OK | os.X_OK):
+            raise InputError("folder of the output folder is not writable", outdir)
+
+
+@contextlib.contextmanager
+def output_folder(outdir):
+    """`outdir`, made if missing, and removed again if the block fails (leave no empty folder)."""
+    outdir = os.fspath(outdir)
+    created = not os.path.isdir(outdir)
+    if created:
+        try:
+            os.mkdir(outdir)
+        except OSError as exc:
+            raise OutputError(f"cannot create the output folder: {exc.strerror}", outdir) from None
+    try:
+        yield outdir
+    except BaseException:
+        if created:
+            with contextlib.suppress(OSError):
+                os.rmdir(outdir)
+        raise
 
 
 def unkept_asset_note(inp, asset, what):

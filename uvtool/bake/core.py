@@ -1,0 +1,234 @@
+"""`bake`: HIGH's normals, positions, distances, occlusion and ids in LOW's atlas.
+
+For every texel centre covered by LOW's atlas (`uvtool.bake.texels`), the point ``p`` of LOW
+under it and LOW's interpolated normal ``n`` give a line; the hit of HIGH on it nearest to
+``p`` within ``max_distance`` either way (or, with a cage, the first hit of the ray from the
+cage's point through ``p``) is where HIGH is sampled: its interpolated normal, its position,
+the signed distance ``d`` with ``hit = p + d n / |n|``, its ambient occlusion. A texel whose
+line meets nothing is a miss: it gets LOW's own value (a flat normal, ``d = 0``) and is counted.
+
+Tangent space is LOW's MikkTSpace (`uvtool.geometry.tangents`) with the per-pixel bitangent
+``B = w cross(N, T)`` of the interpolated, unnormalized ``N`` and ``T``, as mikktspace.h
+prescribes for bakers and shaders: the stored normal ``x`` is the unit vector with
+``x_1 T + x_2 B + x_3 N`` along HIGH's normal, so that a renderer computing
+``normalize(x_1 T + x_2 B + x_3 N)`` gets HIGH's normal back.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError
+from ..geometry.tangents import mikktspace
+from ..rays.cast import RayCaster
+from .texels import texel_samples
+
+#: the maps `bake` computes, and their channels
+MAP_CHANNELS = {"normal": 3, "object-normal": 3, "position": 3, "displacement": 1, "ao": 1, "id": 1}
+
+
+@dataclass
+class Surface:
+    """A mesh to bake from or onto.
+
+    Attributes
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+    normals : (m, 3, 3) float64
+        Unit shading normal at each triangle corner (the file's, or smooth vertex normals).
+    UV : (k, 2) float64 or None
+    FUV : (m, 3) int64 or None
+    ids : (m,) int64 or None
+        A part id per triangle (material, or connected component) for the ``id`` map.
+    """
+
+    V: np.ndarray
+    F: np.ndarray
+    normals: np.ndarray
+    UV: np.ndarray = None
+    FUV: np.ndarray = None
+    ids: np.ndarray = None
+
+
+@dataclass
+class BakeResult:
+    """Raw map values at the covered texels (before encoding and dilation).
+
+    Attributes
+    ----------
+    resolution : int
+    pixel : (t,) int64
+        Flat image indices of the texels (row 0 at the top).
+    maps : dict
+        Map name -> (t, c) float64 values.
+    hit : (t,) bool
+        Texels whose ray met HIGH.
+    info : dict
+        Counts and ranges for the report.
+    """
+
+    resolution: int
+    pixel: np.ndarray
+    maps: dict
+    hit: np.ndarray
+    info: dict = field(default_factory=dict)
+
+
+def _interp(values, face, bary):
+    """Barycentric interpolation of per-corner values (m, 3, d) at (face, bary)."""
+    return np.einsum("tc,tcd->td", bary, values[face])
+
+
+def _onb(n):
+    """Two unit vectors completing each unit normal to a right-handed frame (Duff et al. 2017)."""
+    s = np.where(n[:, 2] >= 0, 1.0, -1.0)
+    a = -1.0 / (s + n[:, 2])
+    b = n[:, 0] * n[:, 1] * a
+    t = np.stack([1 + s * n[:, 0] ** 2 * a, s * b, -s * n[:, 0]], axis=1)
+    u = np.stack([b, s + n[:, 1] ** 2 * a, -n[:, 1]], axis=1)
+    return t, u
+
+
+def hemisphere_directions(count):
+    """Cosine-weighted directions of the unit hemisphere around +z, (count, 3): a Fibonacci
+    spiral in the disk, lifted (Malley's method), so that counts of hits estimate occlusion."""
+    k = np.arange(count) + 0.5
+    r = np.sqrt(k / count)
+    phi = k * np.pi * (3 - np.sqrt(5))
+    return np.stack([r * np.cos(phi), r * np.sin(phi), np.sqrt(np.maximum(0.0, 1 - r * r))], axis=1)
+
+
+def ambient_occlusion(caster, points, normals, rays, distance, seed_index, block=1 << 20):
+    """Fraction of cosine-weighted hemisphere rays that leave each point unoccluded.
+
+    Parameters
+    ----------
+    caster : uvtool.rays.cast.RayCaster
+    points, normals : (t, 3) float64
+        Points and unit normals.
+    rays : int
+        Rays per point.
+    distance : float
+        Occluders farther than this do not count.
+    seed_index : (t,) int64
+        Per-point integers (texel indices) that rotate the spiral about the normal, so that
+        neighbouring texels sample different directions (deterministically).
+
+    Returns
+    -------
+    (t,) float64
+        1 for fully open, 0 for fully occluded.
+    """
+    D = hemisphere_directions(rays)
+    t1, t2 = _onb(normals)
+    angle = 2 * np.pi * np.modf(np.asarray(seed_index, dtype=np.float64) * 0.6180339887498949)[0]
+    c, s = np.cos(angle), np.sin(angle)
+    eps = 1e-5 * max(float(np.abs(caster.V).max()), 1.0)
+    open_ = np.zeros(len(points))
+    step = max(1, block // rays)
+    for a in range(0, len(points), step):
+        sl = slice(a, a + step)
+        x = D[None, :, 0] * c[sl, None] - D[None, :, 1] * s[sl, None]
+        y = D[None, :, 0] * s[sl, None] + D[None, :, 1] * c[sl, None]
+        d = x[..., None] * t1[sl, None] + y[..., None] * t2[sl, None] + D[None, :, 2, None] * normals[sl, None]
+        o = np.repeat(points[sl] + eps * normals[sl], rays, axis=0)
+        face, _, _ = caster.first_hits(o, d.reshape(-1, 3), distance)
+        open_[sl] = (face.reshape(-1, rays) < 0).mean(axis=1)
+    return open_
+
+
+def bake(low, high, maps, resolution, max_distance, cage=None, ao_rays=32, ao_distance=None, backend=None,
+         progress=None):
+    """Bake HIGH's attributes into LOW's atlas.
+
+    Parameters
+    ----------
+    low : Surface
+        With texture coordinates (any atlas: overlapping or mirrored charts take the texel
+        of their lowest face).
+    high : Surface
+    maps : sequence of str
+        Keys of `MAP_CHANNELS`.
+    resolution : int
+        Square image size.
+    max_distance : float
+        Farthest hit looked for on either side of LOW (ignored with a cage).
+    cage : (n, 3) float64, optional
+        LOW's vertices pushed outwards (same faces): rays go from the cage through LOW.
+    ao_rays : int
+        Hemisphere rays per texel for ``ao``.
+    ao_distance : float, optional
+        Occluder reach of ``ao`` (default: a quarter of HIGH's bounding-box diagonal).
+    backend : str, optional
+        A ray backend of `uvtool.rays.registry.RAY_BACKENDS`.
+    progress : callable, optional
+        Called with a stage name as the bake goes.
+
+    Returns
+    -------
+    BakeResult
+    """
+    unknown = [m for m in maps if m not in MAP_CHANNELS]
+    if unknown:
+        raise InputError(f"unknown map {unknown[0]!r}; use {', '.join(MAP_CHANNELS)}")
+    if low.UV is None:
+        raise InputError("LOW has no texture coordinates (run `uvtool unwrap` first)")
+    R = int(resolution)
+    say = progress or (lambda stage: None)
+    say("texels")
+    pixel, face, bary = texel_samples(low.UV, low.FUV, R)
+    P = _interp(low.V[low.F], face, bary)
+    N = _interp(low.normals, face, bary)
+    n_unit = N / np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-300)
+    say("rays")
+    caster = RayCaster(high.V, high.F, backend)
+    if cage is not None:
+        Q = _interp(np.asarray(cage, dtype=np.float64)[low.F], face, bary)
+        d = P - Q
+        length = np.linalg.norm(d, axis=1)
+        ok = length > 0
+        d = np.where(ok[:, None], d / np.where(ok, length, 1)[:, None], n_unit)
+        hf, t, hb = caster.first_hits(Q, d, np.where(ok, 2 * length, 0.0))
+        X = Q + t[:, None] * d
+        offset = np.where(hf >= 0, np.einsum("ij,ij->i", np.nan_to_num(X - P), n_unit), np.nan)
+    else:
+        hf, offset, hb = caster.nearest_both_ways(P, n_unit, max_distance)
+    hit = hf >= 0
+    hfc = np.where(hit, hf, 0)
+    X = np.where(hit[:, None], _interp(high.V[high.F], hfc, hb), P)
+    NH = _interp(high.normals, hfc, hb)
+    NH = NH / np.maximum(np.linalg.norm(NH, axis=1, keepdims=True), 1e-300)
+    NH = np.where(hit[:, None], NH, n_unit)
+    out = {}
+    if "normal" in maps:
+        say("tangents")
+        T4 = mikktspace(low.V[low.F], low.normals, low.UV[low.FUV])
+        T = _interp(T4[..., :3], face, bary)
+        w = np.where(_interp(T4[..., 3:], face, bary)[:, 0] >= 0, 1.0, -1.0)
+        B = w[:, None] * np.cross(N, T)
+        M = np.stack([T, B, N], axis=2)  # columns T, B, N
+        x = np.zeros_like(NH)
+        good = np.abs(np.linalg.det(M)) > 1e-30
+        x[good] = np.linalg.solve(M[good], NH[good][..., None])[..., 0]
+        x /= np.maximum(np.linalg.norm(x, axis=1, keepdims=True), 1e-300)
+        x[~good | ~hit] = [0.0, 0.0, 1.0]
+        out["normal"] = x
+    if "object-normal" in maps:
+        out["object-normal"] = NH
+    if "position" in maps:
+        out["position"] = X
+    if "displacement" in maps:
+        out["displacement"] = np.where(hit, offset, 0.0)[:, None]
+    if "ao" in maps:
+        say("ambient occlusion")
+        reach = ao_distance if ao_distance is not None else 0.25 * float(np.linalg.norm(np.ptp(high.V, axis=0)))
+        out["ao"] = ambient_occlusion(caster, X, NH, int(ao_rays), reach, pixel)[:, None]
+    if "id" in maps:
+        ids = high.ids if high.ids is not None else np.zeros(len(high.F), dtype=np.int64)
+        out["id"] = np.where(hit, ids[hfc], -1)[:, None].astype(np.float64)
+    info = {"texels": int(len(pixel)), "hits": int(hit.sum()), "misses": int((~hit).sum()),
+            "ray_backend": caster.backend}
+    if hit.any():
+        info["distance_range"] = [float(np.min(offset[hit])), float(np.max(offset[hit]))]
+    return BakeResult(R, pixel, out, hit, info)

@@ -1,0 +1,54 @@
+"""The surface point under every texel centre of an atlas."""
+
+import numpy as np
+
+from ..raster.coverage import center_coverage
+
+
+def texel_samples(UV, FUV, resolution):
+    """Texels whose centre is covered by a UV triangle, with that triangle and barycentrics.
+
+    Parameters
+    ----------
+    UV : (k, 2) float64
+        Texture coordinates, v up (uvtool's convention).
+    FUV : (m, 3) int64
+        Per-corner indices into `UV`.
+    resolution : int
+        Image size ``R`` (square).
+
+    Returns
+    -------
+    pixel : (t,) int64
+        Flat image index ``row * R + column``, increasing; row 0 is the top of the image
+        (``v = 1``), so the texel of ``(u, v)`` is column ``floor(u R)``, row ``floor((1 - v) R)``.
+    face : (t,) int64
+        The triangle at the texel centre: the lowest face index where triangles overlap (a
+        mirrored or stacked atlas), so the result does not depend on anything else.
+    bary : (t, 3) float64
+        Barycentric coordinates of the texel centre in that triangle's UVs.
+    """
+    R = int(resolution)
+    UV = np.asarray(UV, dtype=np.float64)
+    FUV = np.asarray(FUV, dtype=np.int64)
+    pix, face = center_coverage(UV, FUV, R, return_faces=True)
+    order = np.lexsort((face, pix))
+    pix, face = pix[order], face[order]
+    first = np.r_[True, pix[1:] != pix[:-1]] if len(pix) else np.zeros(0, dtype=bool)
+    pix, face = pix[first], face[first]
+    i, j = pix % R, pix // R  # column, row counted from v = 0
+    c = np.stack([(i + 0.5) / R, (j + 0.5) / R], axis=1)
+    A, B, C = (UV[FUV[face, k]] for k in range(3))
+    den = (B[:, 0] - A[:, 0]) * (C[:, 1] - A[:, 1]) - (B[:, 1] - A[:, 1]) * (C[:, 0] - A[:, 0])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        b1 = ((c[:, 0] - A[:, 0]) * (C[:, 1] - A[:, 1]) - (c[:, 1] - A[:, 1]) * (C[:, 0] - A[:, 0])) / den
+        b2 = ((B[:, 0] - A[:, 0]) * (c[:, 1] - A[:, 1]) - (B[:, 1] - A[:, 1]) * (c[:, 0] - A[:, 0])) / den
+    bary = np.stack([1 - b1 - b2, b1, b2], axis=1)
+    flat = ~np.isfinite(bary).all(axis=1)  # a zero-area UV triangle: its first corner
+    bary[flat] = [1.0, 0.0, 0.0]
+    bary = np.clip(bary, 0.0, 1.0)
+    bary /= bary.sum(axis=1, keepdims=True)
+    row = R - 1 - j
+    image_pix = row * R + i
+    order = np.argsort(image_pix, kind="stable")
+    return image_pix[order], face[order], bary[order]

@@ -1,0 +1,101 @@
+"""`RayCaster`: first hits through a backend, refined in float64; nearest hits both ways."""
+
+import numpy as np
+
+from .bvh import ray_triangle
+from .registry import RAY_BACKENDS, default_backend
+
+
+class RayCaster:
+    """Ray queries against one triangle mesh.
+
+    Parameters
+    ----------
+    V : (n, 3) float
+    F : (m, 3) int
+    backend : str, optional
+        A name of `uvtool.rays.registry.RAY_BACKENDS`; Embree where it is installed, else numpy.
+    """
+
+    def __init__(self, V, F, backend=None):
+        self.V = np.asarray(V, dtype=np.float64)
+        self.F = np.asarray(F, dtype=np.int64)
+        self.backend = backend or default_backend()
+        self._impl = RAY_BACKENDS[self.backend].load()(self.V, self.F)
+
+    def first_hits(self, origins, directions, tmax):
+        """Nearest hit of each ray within ``tmax``.
+
+        Parameters
+        ----------
+        origins, directions : (k, 3) float
+        tmax : (k,) float or float
+
+        Returns
+        -------
+        face : (k,) int64
+            Hit triangle, -1 for none.
+        t : (k,) float64
+            Ray parameter of the hit in float64 (the backend's triangle intersected again in
+            double precision), inf for none.
+        bary : (k, 3) float64
+            Barycentric coordinates of the hit point in its triangle (clamped into it).
+        """
+        origins = np.asarray(origins, dtype=np.float64)
+        directions = np.asarray(directions, dtype=np.float64)
+        tmax = np.broadcast_to(np.asarray(tmax, dtype=np.float64), (len(origins),))
+        face, t = self._impl.first_hits(origins, directions, tmax)
+        bary = np.zeros((len(face), 3))
+        hit = np.flatnonzero(face >= 0)
+        if len(hit):
+            F = self.F[face[hit]]
+            A, B, C = self.V[F[:, 0]], self.V[F[:, 1]], self.V[F[:, 2]]
+            # the plane intersection and barycentrics in double precision, whatever the backend
+            t2, b = ray_triangle(origins[hit], directions[hit], A, B, C, np.full(len(hit), np.inf))
+            n = np.cross(B - A, C - A)
+            den = np.einsum("ij,ij->i", n, directions[hit])
+            with np.errstate(divide="ignore", invalid="ignore"):
+                tp = np.einsum("ij,ij->i", n, A - origins[hit]) / den
+            t[hit] = np.where(np.isfinite(tp), tp, t[hit])
+            b = np.clip(b, 0.0, 1.0)
+            s = b.sum(axis=1, keepdims=True)
+            bary[hit] = np.where(s > 0, b / np.where(s > 0, s, 1), 1.0 / 3)
+            del t2
+        return face, t, bary
+
+    def nearest_both_ways(self, points, normals, max_distance):
+        """The hit nearest to each point along the line through it in its normal's direction.
+
+        Two rays per point, one each way, each starting a little behind the point so that a
+        surface through the point itself is found (a mesh baked onto itself).
+
+        Parameters
+        ----------
+        points, normals : (k, 3) float64
+            Query points and (not necessarily unit) directions.
+        max_distance : float
+            Farthest hit looked for, either side.
+
+        Returns
+        -------
+        face : (k,) int64
+            -1 where nothing is within reach.
+        offset : (k,) float64
+            Signed distance along the unit normal from the point to the hit.
+        bary : (k, 3) float64
+        """
+        points = np.asarray(points, dtype=np.float64)
+        n = np.asarray(normals, dtype=np.float64)
+        n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+        scale = max(float(np.abs(self.V).max()), 1.0)
+        delta = 1e-6 * scale
+        fa, ta, ba = self.first_hits(points + delta * n, -n, max_distance + delta)
+        fb, tb, bb = self.first_hits(points - delta * n, n, max_distance + delta)
+        sa, sb = delta - ta, tb - delta
+        use_b = (fb >= 0) & ((fa < 0) | (np.abs(sb) < np.abs(sa)))
+        face = np.where(use_b, fb, fa)
+        offset = np.where(use_b, sb, sa)
+        bary = np.where(use_b[:, None], bb, ba)
+        far = np.abs(offset) > max_distance
+        face[far] = -1
+        return face, np.where(face >= 0, offset, np.nan), bary
