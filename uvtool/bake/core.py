@@ -21,10 +21,9 @@ import numpy as np
 from ..errors import InputError
 from ..geometry.tangents import mikktspace
 from ..rays.cast import RayCaster
+from .maps import MAP_CHANNELS
 from .texels import texel_samples
 
-#: the maps `bake` computes, and their channels
-MAP_CHANNELS = {"normal": 3, "object-normal": 3, "position": 3, "displacement": 1, "ao": 1, "id": 1}
 
 
 @dataclass
@@ -64,6 +63,8 @@ class BakeResult:
         Map name -> (t, c) float64 values.
     hit : (t,) bool
         Texels whose ray met HIGH.
+    points, normals : (t, 3) float64
+        LOW's surface point and unit interpolated normal under each texel.
     info : dict
         Counts and ranges for the report.
     """
@@ -72,6 +73,8 @@ class BakeResult:
     pixel: np.ndarray
     maps: dict
     hit: np.ndarray
+    points: np.ndarray = None
+    normals: np.ndarray = None
     info: dict = field(default_factory=dict)
 
 
@@ -231,4 +234,4 @@ def bake(low, high, maps, resolution, max_distance, cage=None, ao_rays=32, ao_di
             "ray_backend": caster.backend}
     if hit.any():
         info["distance_range"] = [float(np.min(offset[hit])), float(np.max(offset[hit]))]
-    return BakeResult(R, pixel, out, hit, info)
+    return BakeResult(R, pixel, out, hit, P, n_unit, info)

@@ -19,7 +19,7 @@ encodings (``float`` formats, EXR, keep the raw values where one is given):
 
 import numpy as np
 
-from .core import MAP_CHANNELS
+from .maps import MAP_CHANNELS
 
 #: the value of texels no chart covers, per map (before encoding)
 BACKGROUND = {"normal": (0.0, 0.0, 1.0), "object-normal": (0.0, 0.0, 0.0), "position": (0.0, 0.0, 0.0),

@@ -4,7 +4,7 @@ import logging
 
 import click
 
-from ..bake.core import MAP_CHANNELS
+from ..bake.maps import MAP_CHANNELS
 from ..rays.registry import RAY_BACKENDS
 from .options import JSON, REPORT, RESOLUTION, print_json, verbosity
 

@@ -68,18 +68,24 @@ def _done(rep, as_json):
 @click.option("--fov", type=click.FloatRange(1, 120), default=30.0, show_default=True,
               help="Vertical field of view in degrees (perspective).")
 @click.option("--flat", is_flag=True, help="Flat shading (face normals) instead of smooth.")
+@click.option("--texture", type=click.Path(dir_okay=False), default=None, metavar="IMAGE",
+              help="Colour the mesh with this image through its UVs instead of the checkerboard.")
+@click.option("--normal-map", type=click.Path(dir_okay=False), default=None, metavar="IMAGE",
+              help="Shade with this tangent-space normal map (uvtool bake's: MikkTSpace frames of the "
+                   "mesh's normals, +Y up).")
 @REPORT
 @JSON
 @verbosity
 def checker_render(input_path, output, size, views, checker, color_by, value_range, background, aa, up, ortho,
-                   fov, flat, report, as_json):
+                   fov, flat, texture, normal_map, report, as_json):
     """Render a mesh with UVs: a checkerboard through its UVs (or faces coloured by a metric),
     headlight-shaded, auto-framed. The format follows OUT's extension (PNG, JPEG, TIFF, EXR)."""
     from ..jobs.images import checker_render_file
 
     rep = checker_render_file(input_path, output, size=size, views=views, checker=checker, color_by=color_by,
                               value_range=value_range, background=background, aa=aa, up=up, ortho=ortho,
-                              fov=fov, shading="flat" if flat else "smooth", report=report)
+                              fov=fov, shading="flat" if flat else "smooth", texture=texture,
+                              normal_map=normal_map, report=report)
     _done(rep, as_json)
 
 

@@ -4,7 +4,8 @@ import os
 
 import numpy as np
 
-from ..bake.core import MAP_CHANNELS, Surface, bake
+from ..bake.core import Surface, bake
+from ..bake.maps import MAP_CHANNELS
 from ..bake.dilate import dilate
 from ..bake.encode import encode
 from ..errors import InputError
@@ -17,7 +18,7 @@ from .report import Clock, finish, header, jsonable
 BAKE_FORMATS = {"png": False, "tif": False, "exr": True}
 
 
-def _normals(mesh, notes, what):
+def shading_normals(mesh, notes, what):
     """Corner normals of a mesh read with its asset: the file's, else smooth vertex normals."""
     from ..render.scene import vertex_normals
 
@@ -51,7 +52,7 @@ def _surface(path, notes, what, with_uv=False):
     mesh = read_mesh(path, with_uv=with_uv, asset=True)
     if with_uv and (mesh.UV is None or mesh.FUV is None):
         raise InputError("LOW has no texture coordinates (run `uvtool unwrap` first)", path)
-    normals = _normals(mesh, notes, what)
+    normals = shading_normals(mesh, notes, what)
     ids, kind = _part_ids(mesh)
     return Surface(mesh.V, mesh.F, normals, mesh.UV, mesh.FUV, ids), kind
 

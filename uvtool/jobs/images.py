@@ -12,8 +12,8 @@ from ..io.image import check_image_path, write_image
 from .report import Clock, check_outputs, finish, header, transactional
 
 
-def _mesh_with_uv(path):
-    mesh = read_mesh(path, with_uv=True)
+def _mesh_with_uv(path, asset=False):
+    mesh = read_mesh(path, with_uv=True, asset=asset)
     if mesh.UV is None or mesh.FUV is None:
         raise InputError("the mesh has no texture coordinates (run `uvtool unwrap` first)", path)
     bad = ~np.isfinite(mesh.UV).all(axis=1)
@@ -30,20 +30,43 @@ def _report(command, inp, out, info, clock, report, **options):
 @transactional
 def checker_render_file(inp, out, size=(1024, 1024), views=("three-quarter",), checker=16, color_by=None,
                         value_range=None, background=(1.0, 1.0, 1.0), aa=2, up="y", ortho=False, fov=30.0,
-                        shading="smooth", report=None):
-    """Render a mesh with UVs (checkerboard or a metric) to an image file; returns the report."""
+                        shading="smooth", texture=None, normal_map=None, report=None):
+    """Render a mesh with UVs (checkerboard, a texture or a metric; optionally a tangent-space
+    normal map in the mesh's MikkTSpace frames) to an image file; returns the report."""
     from ..render.scene import render_mesh
 
     clock = Clock()
     check_image_path(out)
-    check_outputs(out, report, inputs=(inp,))
-    mesh = _mesh_with_uv(inp)
+    check_outputs(out, report, inputs=tuple(p for p in (inp, texture, normal_map) if p))
+    notes = []
+    mesh = _mesh_with_uv(inp, asset=normal_map is not None)
+    corner_normals = None
+    if normal_map is not None:
+        from .bake import shading_normals
+
+        corner_normals = shading_normals(mesh, notes, "the mesh")
     img, info = render_mesh(mesh.V, mesh.F, mesh.UV, mesh.FUV, width=size[0], height=size[1], views=views,
                             color_by=color_by, value_range=value_range, checker=checker, up=up, ortho=ortho,
-                            fov=fov, background=background, aa=aa, shading=shading)
+                            fov=fov, background=background, aa=aa, shading=shading,
+                            texture=None if texture is None else _image01(texture),
+                            normal_map=None if normal_map is None else _image01(normal_map),
+                            corner_normals=corner_normals)
     write_image(out, img)
-    return _report("checker-render", inp, out, info, clock, report, size=list(size), checker=checker, aa=aa, up=up,
-                   ortho=ortho, fov=fov, shading=shading)
+    extra = {"texture": texture, "normal_map": normal_map, "notes": notes} if (texture or normal_map) else {}
+    return _report("checker-render", inp, out, dict(info, **extra), clock, report, size=list(size), checker=checker,
+                   aa=aa, up=up, ortho=ortho, fov=fov, shading=shading)
+
+
+def _image01(path):
+    """An image file as (h, w, 3) float in [0, 1] (grey images as three equal channels)."""
+    from ..io.image import read_image
+
+    img = read_image(path)
+    scale = {np.dtype(np.uint8): 255.0, np.dtype(np.uint16): 65535.0}.get(img.dtype, 1.0)
+    img = img.astype(np.float32) / scale
+    if img.shape[2] == 1:
+        img = np.repeat(img, 3, axis=2)
+    return img[..., :3]
 
 
 @transactional

@@ -152,6 +152,8 @@ class NumpyBVH:
         # nearest per ray, the lowest face id on a tie (deterministic)
         order = np.lexsort((tri, t, ray))
         ray, tri, t = ray[order], tri[order], t[order]
+        if ray.size == 0:
+            return face, best
         first = np.r_[True, ray[1:] != ray[:-1]]
         face[ray[first]] = tri[first]
         best[ray[first]] = t[first]

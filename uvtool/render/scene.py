@@ -66,6 +66,53 @@ def checker_colors(uv, squares):
     return np.where(odd[:, None], CHECKER_DARK.astype(np.float32), CHECKER_LIGHT.astype(np.float32))
 
 
+def sample_image(image, uv):
+    """Bilinear samples of an image at UV points, clamped at its edges.
+
+    Parameters
+    ----------
+    image : (h, w, c) float
+        Row 0 at the top (``v = 1``), as image files store it.
+    uv : (k, 2) float
+
+    Returns
+    -------
+    (k, c) float32
+    """
+    h, w = image.shape[:2]
+    x = np.clip(np.asarray(uv[:, 0], dtype=np.float64) * w - 0.5, 0, w - 1)
+    y = np.clip((1.0 - np.asarray(uv[:, 1], dtype=np.float64)) * h - 0.5, 0, h - 1)
+    x0, y0 = np.floor(x).astype(np.int64), np.floor(y).astype(np.int64)
+    x1, y1 = np.minimum(x0 + 1, w - 1), np.minimum(y0 + 1, h - 1)
+    fx, fy = (x - x0)[:, None], (y - y0)[:, None]
+    img = np.asarray(image, dtype=np.float32)
+    top = img[y0, x0] * (1 - fx) + img[y0, x1] * fx
+    bottom = img[y1, x0] * (1 - fx) + img[y1, x1] * fx
+    return (top * (1 - fy) + bottom * fy).astype(np.float32)
+
+
+def mapped_normals(values, normal_map):
+    """Shading normals of a tangent-space normal map at interpolated frames (MikkTSpace's rule).
+
+    Parameters
+    ----------
+    values : (k, 9) float
+        Per pixel: UV (2), interpolated normal (3), interpolated tangent (3) and sign (1), as
+        `render_view` interpolates them.
+    normal_map : (h, w, 3) float in [0, 1]
+
+    Returns
+    -------
+    (k, 3) float32
+        ``normalize(x T + y B + z N)`` with ``x = 2 rgb - 1`` and ``B = sign cross(N, T)``.
+    """
+    uv, N, T, w = values[:, :2], values[:, 2:5], values[:, 5:8], values[:, 8:9]
+    x = 2.0 * sample_image(normal_map, uv) - 1.0
+    B = np.where(w >= 0, 1.0, -1.0).astype(np.float32) * np.cross(N, T)
+    n = x[:, :1] * T + x[:, 1:2] * B + x[:, 2:3] * N
+    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
+
+
 def face_colors(metric, V, F, UV, FUV, value_range=None, orientation=None):
     """Face colours for a metric of `FACE_METRICS`, and what its colour bar or legend shows.
 
@@ -154,7 +201,7 @@ def closed_orientation(V, F):
 
 def render_view(V, F, width, height, view, UV=None, FUV=None, colors=None, checker=16, up="y",
                 ortho=False, fov=30.0, margin=0.05, background=(1.0, 1.0, 1.0), shading="smooth",
-                ambient=0.25, cull=None, normals=None):
+                ambient=0.25, cull=None, normals=None, texture=None, normal_map=None, corner_frames=None):
     """One view, no anti-aliasing: an image and the face seen at each pixel.
 
     Parameters
@@ -176,6 +223,14 @@ def render_view(V, F, width, height, view, UV=None, FUV=None, colors=None, check
         mesh; -1 when its normals point inwards). See `closed_orientation`.
     normals : (n, 3) float, optional
         `vertex_normals(V, F)`, when the caller has them (several views of one mesh).
+    texture : (h, w, 3) float, optional
+        Base colour image sampled through the UVs instead of the checkerboard.
+    normal_map : (h, w, 3) float, optional
+        Tangent-space normal map (`uvtool bake`'s encoding) applied in the frames of
+        `corner_frames`.
+    corner_frames : (m, 3, 7) float, optional
+        Per corner: the shading normal (3) and the MikkTSpace tangent and sign (4); needed
+        with `normal_map` (and then used as the smooth normals too).
 
     Returns
     -------
@@ -196,22 +251,34 @@ def render_view(V, F, width, height, view, UV=None, FUV=None, colors=None, check
     setup = edge_setup(P, Fd)
     face = rasterize(P, key, Fd, width, height, setup)
     parts = []
-    if colors is None:
+    if colors is None or normal_map is not None:
         FUV = F if FUV is None else np.asarray(FUV, dtype=np.int64)
-        parts.append((np.asarray(UV, dtype=np.float32), FUV))
-    if shading != "flat":
-        parts.append(((vertex_normals(V, F) if normals is None else normals).astype(np.float32), F))
+        uv = np.asarray(UV, dtype=np.float32)
+        parts.append(lambda ids: uv[FUV[ids]])
+    if normal_map is not None:
+        frames = np.asarray(corner_frames, dtype=np.float32)
+        parts.append(lambda ids: frames[ids])
+    elif shading != "flat":
+        vn = (vertex_normals(V, F) if normals is None else normals).astype(np.float32)
+        parts.append(lambda ids: vn[F[ids]])
     if parts:
         pix, vals = interpolate(face, setup, lambda ids: q[F[ids]],
-                                lambda ids: np.concatenate([a[i[ids]] for a, i in parts], axis=2))
+                                lambda ids: np.concatenate([part(ids) for part in parts], axis=2))
     else:
         pix = np.flatnonzero(face.ravel() >= 0)
     f = face.ravel()[pix]
     if colors is not None:
         base = np.take(np.asarray(colors, dtype=np.float32), f, axis=0)
+    elif texture is not None:
+        base = sample_image(texture, vals[:, :2])[:, :3]
     else:
         base = checker_colors(vals[:, :2], checker)
-    n = np.take(face_normals(V, F).astype(np.float32), f, axis=0) if shading == "flat" else vals[:, -3:]
+    if normal_map is not None:
+        n = mapped_normals(vals, normal_map)
+    elif shading == "flat":
+        n = np.take(face_normals(V, F).astype(np.float32), f, axis=0)
+    else:
+        n = vals[:, -3:]
     n /= np.maximum(np.sqrt(np.sum(n * n, axis=1, keepdims=True)), 1e-30)
     # a directional headlight along the view axis: a face facing the camera is lit fully
     lam = ambient + (1.0 - ambient) * np.abs(n @ (-cam.forward).astype(np.float32))
@@ -234,7 +301,8 @@ def _views(views):
 
 def render_mesh(V, F, UV=None, FUV=None, width=1024, height=1024, views=("three-quarter",),
                 color_by=None, value_range=None, checker=16, up="y", ortho=False, fov=30.0,
-                margin=0.05, background=(1.0, 1.0, 1.0), aa=2, shading="smooth", labels=None):
+                margin=0.05, background=(1.0, 1.0, 1.0), aa=2, shading="smooth", labels=None, texture=None,
+                normal_map=None, corner_normals=None):
     """A finished render: one view or a grid of views, anti-aliased, with a colour bar for a metric.
 
     Parameters
@@ -260,6 +328,14 @@ def render_mesh(V, F, UV=None, FUV=None, width=1024, height=1024, views=("three-
         Samples per pixel along each axis (1: none).
     labels : bool, optional
         Caption each tile with its view (default: when there are several).
+    texture : (h, w, 3) float, optional
+        A base colour image through the UVs instead of the checkerboard.
+    normal_map : (h, w, 3) float, optional
+        A tangent-space normal map (`uvtool bake`), applied in the MikkTSpace frames of
+        `corner_normals` and the UVs.
+    corner_normals : (m, 3, 3) float, optional
+        Shading normals per corner (default: `vertex_normals`): give the ones the map was baked
+        with.
 
     Returns
     -------
@@ -292,10 +368,19 @@ def render_mesh(V, F, UV=None, FUV=None, width=1024, height=1024, views=("three-
     show = len(named) > 1 if labels is None else labels
     cull = closed_orientation(V, F)
     normals = vertex_normals(V, F) if shading != "flat" else None  # once for every view
+    frames = None
+    if normal_map is not None:
+        from ..geometry.tangents import mikktspace
+
+        FUV_ = F if FUV is None else FUV
+        Nc = (vertex_normals(V, F)[F] if corner_normals is None
+              else np.asarray(corner_normals, dtype=np.float64))
+        frames = np.concatenate([Nc, mikktspace(V[F], Nc, np.asarray(UV)[FUV_])], axis=2)
     for name, view in named:
         img, face = render_view(V, F, tw * aa, th * aa, view, UV=UV, FUV=FUV, colors=colors,
                                 checker=checker, up=up, ortho=ortho, fov=fov, margin=margin,
-                                background=bg, shading=shading, cull=cull, normals=normals)
+                                background=bg, shading=shading, cull=cull, normals=normals, texture=texture,
+                                normal_map=normal_map, corner_frames=frames)
         img = downsample(img, aa)
         hit = (face >= 0)[:th * aa, :tw * aa].reshape(th, aa, tw, aa).any(axis=(1, 3))
         covered += int(np.count_nonzero(hit))
