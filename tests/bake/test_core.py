@@ -8,10 +8,11 @@ from uvtool.bake.core import Surface, ambient_occlusion, bake
 from uvtool.bake.dilate import dilate
 from uvtool.bake.encode import encode
 from uvtool.bake.texels import texel_samples
+from uvtool.geometry.measures import doublearea
 from uvtool.rays.cast import RayCaster
 from uvtool.rays.registry import available
 from uvtool.render.scene import vertex_normals
-from conftest import icosphere
+from conftest import icosphere, shared_mesh
 
 
 def sphere_low():
@@ -144,3 +145,35 @@ def test_gutter_texels_carry_their_border_value(spheres):
         near = cov[i[d <= d[0] + 1e-9]]
         assert d[0] <= 3
         assert any(np.array_equal(out[r, c], img[a, b]) for a, b in near)
+
+
+@pytest.mark.parametrize("backend", ["embree", "numpy"])
+def test_hard_surface_asset_baked_onto_itself_misses_no_texel(backend):
+    # flat-shaded walls meeting at angles: texel centres on an edge must still hit (the bake
+    # moves them a hair inside their triangle)
+    from uvtool.atlas.pipeline import build_atlas
+    from uvtool.io import read_mesh
+
+    if not available(backend):
+        pytest.skip(f"{backend} is not installed")
+    path = shared_mesh("assets/city-builder-building-small-a.glb")
+    mesh = read_mesh(path, asset=True)
+    N = mesh.asset.corner_normals()
+    atlas = build_atlas(mesh.V, mesh.F, resolution=512, padding=2)
+    assert np.array_equal(np.sort(atlas.F, axis=1), np.sort(mesh.F, axis=1))
+    order = np.argsort(atlas.F, axis=1)  # the corners' normals follow atlas.F's corner order
+    src = np.argsort(mesh.F, axis=1)
+    Nc = np.empty_like(N)
+    np.put_along_axis(Nc, order[..., None], np.take_along_axis(N, src[..., None], axis=1), axis=1)
+    low = Surface(mesh.V, atlas.F, Nc, atlas.UV, atlas.FUV)
+    res = bake(low, low, ["normal"], 512, 0.1, backend=backend)
+    assert res.info["texels"] > 100000
+    # every texel of a triangle with an area hits (zero-area triangles cannot be hit)
+    _, face, _ = texel_samples(low.UV, low.FUV, 512)
+    solid = doublearea(low.V, low.F)[face] > 0
+    assert solid.sum() > 100000
+    assert res.hit[solid].all()
+    # the flat normal, or its opposite where a double-sided wall's back face (at the same place,
+    # turned the other way) is the hit
+    assert np.abs(np.abs(res.maps["normal"][solid]) - [0, 0, 1]).max() < 1e-5
+    assert (res.maps["normal"][solid, 2] > 0).mean() > 0.9

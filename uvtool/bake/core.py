@@ -3,7 +3,8 @@
 For every texel centre covered by LOW's atlas (`uvtool.bake.texels`), the point ``p`` of LOW
 under it and LOW's interpolated normal ``n`` give a line; the hit of HIGH on it nearest to
 ``p`` within ``max_distance`` either way (or, with a cage, the first hit of the ray from the
-cage's point through ``p``) is where HIGH is sampled: its interpolated normal, its position,
+cage's point through ``p``; HIGH's triangles count from both sides, as in Blender's Cycles
+bake) is where HIGH is sampled: its interpolated normal, its position,
 the signed distance ``d`` with ``hit = p + d n / |n|``, its ambient occlusion. A texel whose
 line meets nothing is a miss: it gets LOW's own value (a flat normal, ``d = 0``) and is counted.
 
@@ -23,6 +24,9 @@ from ..geometry.tangents import mikktspace
 from ..rays.cast import RayCaster
 from .maps import MAP_CHANNELS
 from .texels import texel_samples
+
+#: texels baked at once (bounds the temporaries: a few hundred bytes each)
+TEXEL_BLOCK = 1 << 19
 
 
 
@@ -181,57 +185,64 @@ def bake(low, high, maps, resolution, max_distance, cage=None, ao_rays=32, ao_di
     say = progress or (lambda stage: None)
     say("texels")
     pixel, face, bary = texel_samples(low.UV, low.FUV, R)
-    P = _interp(low.V[low.F], face, bary)
-    N = _interp(low.normals, face, bary)
-    n_unit = N / np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-300)
-    say("rays")
+    t = len(pixel)
     caster = RayCaster(high.V, high.F, backend)
-    if cage is not None:
-        Q = _interp(np.asarray(cage, dtype=np.float64)[low.F], face, bary)
-        d = P - Q
-        length = np.linalg.norm(d, axis=1)
-        ok = length > 0
-        d = np.where(ok[:, None], d / np.where(ok, length, 1)[:, None], n_unit)
-        hf, t, hb = caster.first_hits(Q, d, np.where(ok, 2 * length, 0.0))
-        X = Q + t[:, None] * d
-        offset = np.where(hf >= 0, np.einsum("ij,ij->i", np.nan_to_num(X - P), n_unit), np.nan)
-    else:
-        hf, offset, hb = caster.nearest_both_ways(P, n_unit, max_distance)
-    hit = hf >= 0
-    hfc = np.where(hit, hf, 0)
-    X = np.where(hit[:, None], _interp(high.V[high.F], hfc, hb), P)
-    NH = _interp(high.normals, hfc, hb)
-    NH = NH / np.maximum(np.linalg.norm(NH, axis=1, keepdims=True), 1e-300)
-    NH = np.where(hit[:, None], NH, n_unit)
-    out = {}
-    if "normal" in maps:
-        say("tangents")
-        T4 = mikktspace(low.V[low.F], low.normals, low.UV[low.FUV])
-        T = _interp(T4[..., :3], face, bary)
-        w = np.where(_interp(T4[..., 3:], face, bary)[:, 0] >= 0, 1.0, -1.0)
-        B = w[:, None] * np.cross(N, T)
-        M = np.stack([T, B, N], axis=2)  # columns T, B, N
-        x = np.zeros_like(NH)
-        good = np.abs(np.linalg.det(M)) > 1e-30
-        x[good] = np.linalg.solve(M[good], NH[good][..., None])[..., 0]
-        x /= np.maximum(np.linalg.norm(x, axis=1, keepdims=True), 1e-300)
-        x[~good | ~hit] = [0.0, 0.0, 1.0]
-        out["normal"] = x
-    if "object-normal" in maps:
-        out["object-normal"] = NH
-    if "position" in maps:
-        out["position"] = X
-    if "displacement" in maps:
-        out["displacement"] = np.where(hit, offset, 0.0)[:, None]
-    if "ao" in maps:
-        say("ambient occlusion")
-        reach = ao_distance if ao_distance is not None else 0.25 * float(np.linalg.norm(np.ptp(high.V, axis=0)))
-        out["ao"] = ambient_occlusion(caster, X, NH, int(ao_rays), reach, pixel)[:, None]
-    if "id" in maps:
-        ids = high.ids if high.ids is not None else np.zeros(len(high.F), dtype=np.int64)
-        out["id"] = np.where(hit, ids[hfc], -1)[:, None].astype(np.float64)
-    info = {"texels": int(len(pixel)), "hits": int(hit.sum()), "misses": int((~hit).sum()),
+    T4 = mikktspace(low.V[low.F], low.normals, low.UV[low.FUV]) if "normal" in maps else None
+    reach = ao_distance if ao_distance is not None else 0.25 * float(np.linalg.norm(np.ptp(high.V, axis=0)))
+    ids = high.ids if high.ids is not None else np.zeros(len(high.F), dtype=np.int64)
+    out = {m: np.zeros((t, 1 if m == "id" else MAP_CHANNELS[m])) for m in maps}
+    P_all, n_all = np.zeros((t, 3)), np.zeros((t, 3))
+    hit_all, offset_all = np.zeros(t, dtype=bool), np.full(t, np.nan)
+    say("rays")
+    # texels in blocks: the per-texel temporaries stay bounded whatever the resolution
+    for s0 in range(0, t, TEXEL_BLOCK):
+        sl = slice(s0, s0 + TEXEL_BLOCK)
+        f, b = face[sl], bary[sl]
+        P = _interp(low.V[low.F], f, b)
+        N = _interp(low.normals, f, b)
+        n_unit = N / np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-300)
+        if cage is not None:
+            Q = _interp(np.asarray(cage, dtype=np.float64)[low.F], f, b)
+            d = P - Q
+            length = np.linalg.norm(d, axis=1)
+            ok = length > 0
+            d = np.where(ok[:, None], d / np.where(ok, length, 1)[:, None], n_unit)
+            hf, tt, hb = caster.first_hits(Q, d, np.where(ok, 2 * length, 0.0))
+            X = Q + tt[:, None] * d
+            offset = np.where(hf >= 0, np.einsum("ij,ij->i", np.nan_to_num(X - P), n_unit), np.nan)
+        else:
+            hf, offset, hb = caster.nearest_both_ways(P, n_unit, max_distance)
+        hit = hf >= 0
+        hfc = np.where(hit, hf, 0)
+        X = np.where(hit[:, None], _interp(high.V[high.F], hfc, hb), P)
+        NH = _interp(high.normals, hfc, hb)
+        NH = NH / np.maximum(np.linalg.norm(NH, axis=1, keepdims=True), 1e-300)
+        NH = np.where(hit[:, None], NH, n_unit)
+        if "normal" in maps:
+            T = _interp(T4[..., :3], f, b)
+            w = np.where(_interp(T4[..., 3:], f, b)[:, 0] >= 0, 1.0, -1.0)
+            B = w[:, None] * np.cross(N, T)
+            M = np.stack([T, B, N], axis=2)  # columns T, B, N
+            x = np.zeros_like(NH)
+            good = np.abs(np.linalg.det(M)) > 1e-30
+            x[good] = np.linalg.solve(M[good], NH[good][..., None])[..., 0]
+            x /= np.maximum(np.linalg.norm(x, axis=1, keepdims=True), 1e-300)
+            x[~good | ~hit] = [0.0, 0.0, 1.0]
+            out["normal"][sl] = x
+        if "object-normal" in maps:
+            out["object-normal"][sl] = NH
+        if "position" in maps:
+            out["position"][sl] = X
+        if "displacement" in maps:
+            out["displacement"][sl, 0] = np.where(hit, offset, 0.0)
+        if "ao" in maps:
+            say("ambient occlusion")
+            out["ao"][sl, 0] = ambient_occlusion(caster, X, NH, int(ao_rays), reach, pixel[sl])
+        if "id" in maps:
+            out["id"][sl, 0] = np.where(hit, ids[hfc], -1)
+        P_all[sl], n_all[sl], hit_all[sl], offset_all[sl] = P, n_unit, hit, offset
+    info = {"texels": int(t), "hits": int(hit_all.sum()), "misses": int((~hit_all).sum()),
             "ray_backend": caster.backend}
-    if hit.any():
-        info["distance_range"] = [float(np.min(offset[hit])), float(np.max(offset[hit]))]
-    return BakeResult(R, pixel, out, hit, P, n_unit, info)
+    if hit_all.any():
+        info["distance_range"] = [float(np.min(offset_all[hit_all])), float(np.max(offset_all[hit_all]))]
+    return BakeResult(R, pixel, out, hit_all, P_all, n_all, info)

@@ -5,6 +5,10 @@ import numpy as np
 from ..raster.coverage import center_coverage
 
 
+#: barycentric inset of texel points (relative to the triangle's size)
+INSET = 1e-4
+
+
 def texel_samples(UV, FUV, resolution):
     """Texels whose centre is covered by a UV triangle, with that triangle and barycentrics.
 
@@ -26,7 +30,8 @@ def texel_samples(UV, FUV, resolution):
         The triangle at the texel centre: the lowest face index where triangles overlap (a
         mirrored or stacked atlas), so the result does not depend on anything else.
     bary : (t, 3) float64
-        Barycentric coordinates of the texel centre in that triangle's UVs.
+        Barycentric coordinates of the texel centre in that triangle's UVs (points on an edge
+        moved `INSET` inside).
     """
     R = int(resolution)
     UV = np.asarray(UV, dtype=np.float64)
@@ -48,6 +53,9 @@ def texel_samples(UV, FUV, resolution):
     bary[flat] = [1.0, 0.0, 0.0]
     bary = np.clip(bary, 0.0, 1.0)
     bary /= bary.sum(axis=1, keepdims=True)
+    # a centre on an edge moves a hair inside its triangle: a ray from a point exactly on a hard
+    # edge grazes both faces and may miss them in rounding
+    bary = (1 - INSET) * bary + INSET / 3
     row = R - 1 - j
     image_pix = row * R + i
     order = np.argsort(image_pix, kind="stable")

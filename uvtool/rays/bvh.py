@@ -57,8 +57,8 @@ def ray_triangle(o, d, A, B, C, tmax):
         q = np.cross(s, e1)
         v = np.einsum("ij,ij->i", d, q) * inv
         t = np.einsum("ij,ij->i", e2, q) * inv
-    hit = (det != 0) & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= 0) & (t <= tmax)
-    return np.where(hit, t, np.inf), np.stack([1 - u - v, u, v], axis=1)
+        hit = (det != 0) & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= 0) & (t <= tmax)
+        return np.where(hit, t, np.inf), np.stack([1 - u - v, u, v], axis=1)
 
 
 class NumpyBVH:
