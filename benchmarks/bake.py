@@ -167,7 +167,7 @@ def _stats(a):
             "p99": float(p99), "max": float(a.max())}
 
 
-def compare(uv_png, bl_png, UV, FUV, R):
+def compare(uv_png, bl_png, UV, FUV, R, rule=None):
     """Angles between the two maps over the texels both cover, and the orientation checks."""
     from uvtool.bake.texels import texel_samples
     from uvtool.io.image import read_image
@@ -192,7 +192,47 @@ def compare(uv_png, bl_png, UV, FUV, R):
     out["green_negated"] = _stats(_angles(nu, flipY)[both])
     both_f = mu & mb[::-1]
     out["rows_flipped"] = _stats(_angles(nu, nb[::-1])[both_f])
+    if rule is not None:
+        pix, same, offset = rule
+        differ = np.zeros(R * R, dtype=bool)
+        differ[pix[~same]] = True
+        differ = differ.reshape(R, R)
+        ang = _angles(nu, nb)
+        out["rule_differs"] = int((both & differ).sum())
+        out["same_rule"] = _stats(ang[both & ~differ])
+        out["rule_differs_stats"] = _stats(ang[both & differ])
+        off = np.full(R * R, np.nan)
+        off[pix] = offset
+        o = off.reshape(R, R)[both & differ]
+        o = o[np.isfinite(o)]
+        out["rule_differs_blender_offset"] = [float(x) for x in np.percentile(o, [0, 50, 100])] if len(o) else None
     return out
+
+
+def first_hit_rule(prep, R, D):
+    """Per texel (flat index), whether Blender's rule and uvtool's pick the same face of HIGH.
+
+    uvtool takes the hit nearest to LOW's point p along LOW's normal n within D either way;
+    Blender (no cage) the first hit of the ray from p + D n towards -n within 2 D. Both are
+    cast here with uvtool's ray caster (in-process, not timed); returns (texel indices, same
+    face, offset of Blender's hit along n)."""
+    from uvtool.bake.core import _interp
+    from uvtool.bake.texels import texel_samples
+    from uvtool.io import read_mesh
+    from uvtool.jobs.bake import _normals
+    from uvtool.rays.cast import RayCaster
+
+    notes = []
+    L = read_mesh(prep["low"], with_uv=True, asset=True)
+    H = read_mesh(prep["high"], asset=True)
+    pixel, face, bary = texel_samples(L.UV, L.FUV, R)
+    P = _interp(L.V[L.F], face, bary)
+    N = _interp(_normals(L, notes, "LOW"), face, bary)
+    n = N / np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-300)
+    caster = RayCaster(H.V, H.F)
+    near, _, _ = caster.nearest_both_ways(P, n, D)
+    first, t, _ = caster.first_hits(P + D * n, -n, 2 * D)
+    return pixel, near == first, np.where(first >= 0, D - t, np.nan)
 
 
 def _best(runs, key):
@@ -242,7 +282,8 @@ def main(argv=None):
             print(f"  round {k + 1}: uvtool {uv_runs[-1]['wall']:.2f} s ({uv_runs[-1]['in_process']:.2f} in-process),"
                   f" Blender {bl_runs[-1]['wall']:.2f} s ({bl_runs[-1]['in_process']:.2f} bake call)",
                   file=sys.stderr)
-        cmp = compare(os.path.join(work, "uvtool-0", "normal.png"), bl_runs[0]["png"], prep["UV"], prep["FUV"], R)
+        cmp = compare(os.path.join(work, "uvtool-0", "normal.png"), bl_runs[0]["png"], prep["UV"], prep["FUV"], R,
+                      first_hit_rule(prep, R, D))
         load_end = "%.2f %.2f %.2f" % os.getloadavg()
     finally:
         if not a.keep:
@@ -292,10 +333,25 @@ def main(argv=None):
               f"{cmp['uvtool_only']}, Blender only {cmp['blender_only']}):", "",
               "| Blender's map | texels | median | mean | 90th pct | 99th pct | max |", "|---|---|---|---|---|---|---|"]
     for key, label in [("as_saved", "as saved (row 0 = top, +Y = bitangent)"), ("green_negated", "green negated"),
-                       ("rows_flipped", "rows flipped")]:
-        s = cmp[key]
+                       ("rows_flipped", "rows flipped"),
+                       ("same_rule", "as saved, where both rules hit the same face of HIGH"),
+                       ("rule_differs_stats", "as saved, where Blender's first hit from p + D n is another face")]:
+        s = cmp.get(key)
+        if s is None:
+            continue
+        if not s["texels"]:
+            lines.append(f"| {label} | 0 | - | - | - | - | - |")
+            continue
         lines.append(f"| {label} | {s['texels']} | {s['median']:.3f} | {s['mean']:.3f} | {s['p90']:.3f} | "
                      f"{s['p99']:.3f} | {s['max']:.1f} |")
+    if "rule_differs" in cmp:
+        o = cmp["rule_differs_blender_offset"]
+        lines += ["", f"The hit rules differ at {cmp['rule_differs']} compared texels "
+                  f"({100 * cmp['rule_differs'] / max(cmp['both'], 1):.2f}%): uvtool takes the hit of HIGH nearest "
+                  "to LOW's point p along n (within D either way), Blender the first hit of the ray from p + D n "
+                  "inwards, which there is another face of HIGH"
+                  + (f" at {o[0]:.3g} to {o[2]:.3g} (median {o[1]:.3g}) along n" if o else "")
+                  + " (cast with uvtool's ray caster, not timed)."]
     ok_angle = st["median"] < 2.0
     ok_wall, ok_in = u["wall"] <= b["wall"], u["in_process"] <= b["in_process"]
     lines += ["", "##### Targets", "",
