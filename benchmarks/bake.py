@@ -113,7 +113,7 @@ def prepare(src, work, faces, high_normals):
 
 
 def run_child(cmd, env=None):
-    """(wall seconds, peak RSS in MB, returncode, stderr) of a child process."""
+    """(wall seconds, peak RSS in MB, CPU seconds (user + system), returncode, stderr) of a child process."""
     err = tempfile.TemporaryFile()
     t = time.perf_counter()
     p = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=err)
@@ -121,32 +121,32 @@ def run_child(cmd, env=None):
     wall = time.perf_counter() - t
     p.returncode = os.waitstatus_to_exitcode(status)
     err.seek(0)
-    return wall, ru.ru_maxrss / 1024.0, p.returncode, err.read().decode(errors="replace")
+    return wall, ru.ru_maxrss / 1024.0, ru.ru_utime + ru.ru_stime, p.returncode, err.read().decode(errors="replace")
 
 
 def run_uvtool(prep, out, R, D):
     rep = out + "-report.json"
     cmd = [UVTOOL_PY, "-m", "uvtool", "bake", prep["high"], prep["low"], "-o", out, "--maps", "normal",
            "--resolution", str(R), "--max-distance", repr(D), "--dilate", "0", "--report", rep]
-    wall, rss, rc, err = run_child(cmd, _env())
+    wall, rss, cpu, rc, err = run_child(cmd, _env())
     if rc:
         raise SystemExit(f"uvtool bake failed ({rc}): {err[-2000:]}")
     with open(rep) as f:
         report = json.load(f)
-    return {"wall": wall, "rss_mb": rss, "in_process": report["timings"]["total"],
+    return {"wall": wall, "rss_mb": rss, "cpu": cpu, "in_process": report["timings"]["total"],
             "bake_stage": report["timings"]["bake"], "timings": report["timings"], "report": report}
 
 
 def run_blender(py, prep, out, R, D):
     png, js = os.path.join(out, "blender.png"), os.path.join(out, "blender.json")
     cmd = [py, str(ROOT / "benchmarks" / "blender_bake.py"), prep["high"], prep["low"], png, js, str(R), repr(D)]
-    wall, rss, rc, err = run_child(cmd)
+    wall, rss, cpu, rc, err = run_child(cmd)
     if rc:
         raise SystemExit(f"Blender bake failed ({rc}): {err[-2000:]}")
     with open(js) as f:
         info = json.load(f)
     s = info["seconds"]
-    return {"wall": wall, "rss_mb": rss, "in_process": s["bake"], "script": s["script"], "seconds": s,
+    return {"wall": wall, "rss_mb": rss, "cpu": cpu, "in_process": s["bake"], "script": s["script"], "seconds": s,
             "info": info, "png": png}
 
 
@@ -290,11 +290,12 @@ def main(argv=None):
             shutil.rmtree(work, ignore_errors=True)
     rep0, bl0 = uv_runs[0]["report"], bl_runs[0]["info"]
     u = {"wall": _best(uv_runs, "wall"), "in_process": _best(uv_runs, "in_process"),
-         "bake_stage": _best(uv_runs, "bake_stage"), "rss_mb": max(r["rss_mb"] for r in uv_runs),
+         "bake_stage": _best(uv_runs, "bake_stage"), "cpu": _best(uv_runs, "cpu"),
+         "rss_mb": max(r["rss_mb"] for r in uv_runs),
          "walls": [r["wall"] for r in uv_runs], "timings_best": {k: min(r["timings"][k] for r in uv_runs)
                                                                   for k in uv_runs[0]["timings"]}}
     b = {"wall": _best(bl_runs, "wall"), "in_process": _best(bl_runs, "in_process"),
-         "script": _best(bl_runs, "script"), "rss_mb": max(r["rss_mb"] for r in bl_runs),
+         "script": _best(bl_runs, "script"), "cpu": _best(bl_runs, "cpu"), "rss_mb": max(r["rss_mb"] for r in bl_runs),
          "walls": [r["wall"] for r in bl_runs], "seconds_best": {k: min(r["seconds"][k] for r in bl_runs)
                                                                   for k in bl_runs[0]["seconds"]}}
     st = cmp["as_saved"]
@@ -318,17 +319,20 @@ def main(argv=None):
         + " s",
         ""]
     tu, sb = u["timings_best"], b["seconds_best"]
-    lines += ["| tool | whole process s | in-process s | of which | peak RSS MB | texels written |",
-              "|---|---|---|---|---|---|",
+    lines += ["| tool | whole process s | in-process s | of which | CPU s (user + sys) | peak RSS MB "
+              "| texels written |",
+              "|---|---|---|---|---|---|---|",
               f"| uvtool bake | {u['wall']:.2f} | {u['in_process']:.2f} (report total) | read {tu['read']:.2f}, "
-              f"bake {tu['bake']:.2f}, encode {tu['encode']:.2f}, write {tu['write']:.2f} | {u['rss_mb']:.0f} | "
+              f"bake {tu['bake']:.2f}, encode {tu['encode']:.2f}, write {tu['write']:.2f} | {u['cpu']:.2f} | "
+              f"{u['rss_mb']:.0f} | "
               f"{cmp['uvtool_texels']} |",
               f"| Blender Cycles | {b['wall']:.2f} | {b['in_process']:.2f} (bake operator) | import "
               f"{sb['import']:.2f}, bake {sb['bake']:.2f}, save {sb['save']:.2f} (script {b['script']:.2f}) | "
-              f"{b['rss_mb']:.0f} | {cmp['blender_texels']} |",
+              f"{b['cpu']:.2f} | {b['rss_mb']:.0f} | {cmp['blender_texels']} |",
               f"| ratio uvtool / Blender | {u['wall'] / b['wall']:.2f} | {u['in_process'] / b['in_process']:.2f} "
               f"| bake stage / bake operator {u['bake_stage'] / b['in_process']:.2f}; report total / script "
-              f"{u['in_process'] / b['script']:.2f} | {u['rss_mb'] / b['rss_mb']:.2f} | |", ""]
+              f"{u['in_process'] / b['script']:.2f} | {u['cpu'] / b['cpu']:.2f} | {u['rss_mb'] / b['rss_mb']:.2f} "
+              "| |", ""]
     lines += [f"Angle between the maps, degrees, over the texels both cover ({cmp['both']}; uvtool only "
               f"{cmp['uvtool_only']}, Blender only {cmp['blender_only']}):", "",
               "| Blender's map | texels | median | mean | 90th pct | 99th pct | max |", "|---|---|---|---|---|---|---|"]
