@@ -353,9 +353,9 @@ def main(argv=None):
         lines += ["", f"The hit rules differ at {cmp['rule_differs']} compared texels "
                   f"({100 * cmp['rule_differs'] / max(cmp['both'], 1):.2f}%): uvtool takes the hit of HIGH nearest "
                   "to LOW's point p along n (within D either way), Blender the first hit of the ray from p + D n "
-                  "inwards, which there is another face of HIGH"
-                  + (f" at {o[0]:.3g} to {o[2]:.3g} (median {o[1]:.3g}) along n" if o else "")
-                  + " (cast with uvtool's ray caster, not timed)."]
+                  "inwards, which there meets another face of HIGH"
+                  + (f" (at {o[0]:.3g} to {o[2]:.3g}, median {o[1]:.3g}, along n from p)" if o else "")
+                  + "; both rules cast with uvtool's ray caster, not timed."]
     ok_angle = st["median"] < 2.0
     ok_wall, ok_in = u["wall"] <= b["wall"], u["in_process"] <= b["in_process"]
     lines += ["", "##### Targets", "",
