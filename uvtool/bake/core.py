@@ -222,12 +222,13 @@ def bake(low, high, maps, resolution, max_distance, cage=None, ao_rays=32, ao_di
             T = _interp(T4[..., :3], f, b)
             w = np.where(_interp(T4[..., 3:], f, b)[:, 0] >= 0, 1.0, -1.0)
             B = w[:, None] * np.cross(N, T)
-            M = np.stack([T, B, N], axis=2)  # columns T, B, N
-            x = np.zeros_like(NH)
-            good = np.abs(np.linalg.det(M)) > 1e-30
-            x[good] = np.linalg.solve(M[good], NH[good][..., None])[..., 0]
+            # x = [T B N]^-1 NH by the adjugate: the rows of the inverse are B x N, N x T and
+            # T x B over the determinant (whose sign matters, its size does not: x is normalized)
+            det = np.einsum("ij,ij->i", T, np.cross(B, N))
+            x = np.stack([np.einsum("ij,ij->i", np.cross(B, N), NH), np.einsum("ij,ij->i", np.cross(N, T), NH),
+                          np.einsum("ij,ij->i", np.cross(T, B), NH)], axis=1) * np.sign(det)[:, None]
             x /= np.maximum(np.linalg.norm(x, axis=1, keepdims=True), 1e-300)
-            x[~good | ~hit] = [0.0, 0.0, 1.0]
+            x[(np.abs(det) <= 1e-30) | ~hit] = [0.0, 0.0, 1.0]
             out["normal"][sl] = x
         if "object-normal" in maps:
             out["object-normal"][sl] = NH

@@ -120,14 +120,15 @@ class ObjAsset:
     def corner_normals(self):
         """(m, 3, 3) float64: the unit ``vn`` of each triangle corner (NaN where it names none),
         or None if the file has no normals."""
-        rows = [ln.split()[1:4] for ln, k in zip(self.lines, self.kind) if k == LINE_VN]
-        if not rows:
+        idx = np.flatnonzero(np.asarray(self.kind) == LINE_VN)
+        if not len(idx):
             return None
-        try:
-            vn = np.array([[float(x) for x in r] for r in rows if len(r) == 3], dtype=np.float64)
+        rows = [self.lines[k].split()[1:4] for k in idx.tolist()]
+        if any(len(r) != 3 for r in rows):
+            return None
+        try:  # one conversion of all the numbers at once
+            vn = np.array([x for r in rows for x in r], dtype=np.float64).reshape(-1, 3)
         except ValueError:
-            return None
-        if len(vn) != len(rows):
             return None
         with np.errstate(invalid="ignore", divide="ignore"):
             vn = vn / np.linalg.norm(vn, axis=1, keepdims=True)

@@ -2,8 +2,28 @@
 
 import numpy as np
 
-from .bvh import ray_triangle
 from .registry import RAY_BACKENDS, default_backend
+
+
+def _intersect_plane(o, d, A, B, C, t_backend):
+    """Ray parameter and barycentric weights of each ray's hit with its triangle's plane.
+
+    Where the ray runs parallel to the plane (a determinant of 0), the backend's parameter is
+    kept and the weights are those of the triangle's first corner.
+    """
+    e1, e2 = B - A, C - A
+    p = np.cross(d, e2)
+    det = np.einsum("ij,ij->i", e1, p)
+    ok = det != 0
+    inv = 1.0 / np.where(ok, det, 1.0)
+    s = o - A
+    u = np.einsum("ij,ij->i", s, p) * inv
+    q = np.cross(s, e1)
+    v = np.einsum("ij,ij->i", d, q) * inv
+    t = np.where(ok, np.einsum("ij,ij->i", e2, q) * inv, t_backend)
+    b = np.stack([1 - u - v, u, v], axis=1)
+    b[~ok] = [1.0, 0.0, 0.0]
+    return t, b
 
 
 class RayCaster:
@@ -50,17 +70,12 @@ class RayCaster:
         if len(hit):
             F = self.F[face[hit]]
             A, B, C = self.V[F[:, 0]], self.V[F[:, 1]], self.V[F[:, 2]]
-            # the plane intersection and barycentrics in double precision, whatever the backend
-            t2, b = ray_triangle(origins[hit], directions[hit], A, B, C, np.full(len(hit), np.inf))
-            n = np.cross(B - A, C - A)
-            den = np.einsum("ij,ij->i", n, directions[hit])
-            with np.errstate(divide="ignore", invalid="ignore"):
-                tp = np.einsum("ij,ij->i", n, A - origins[hit]) / den
-            t[hit] = np.where(np.isfinite(tp), tp, t[hit])
+            # the hit's triangle intersected again in double precision (Moller-Trumbore without
+            # its inside test: the backend decided the hit, this only sharpens t and the weights)
+            t[hit], b = _intersect_plane(origins[hit], directions[hit], A, B, C, t[hit])
             b = np.clip(b, 0.0, 1.0)
             s = b.sum(axis=1, keepdims=True)
             bary[hit] = np.where(s > 0, b / np.where(s > 0, s, 1), 1.0 / 3)
-            del t2
         return face, t, bary
 
     def nearest_both_ways(self, points, normals, max_distance):
