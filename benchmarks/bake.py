@@ -219,7 +219,7 @@ def first_hit_rule(prep, R, D):
     from uvtool.bake.core import _interp
     from uvtool.bake.texels import texel_samples
     from uvtool.io import read_mesh
-    from uvtool.jobs.bake import _normals
+    from uvtool.jobs.bake import shading_normals
     from uvtool.rays.cast import RayCaster
 
     notes = []
@@ -227,7 +227,7 @@ def first_hit_rule(prep, R, D):
     H = read_mesh(prep["high"], asset=True)
     pixel, face, bary = texel_samples(L.UV, L.FUV, R)
     P = _interp(L.V[L.F], face, bary)
-    N = _interp(_normals(L, notes, "LOW"), face, bary)
+    N = _interp(shading_normals(L, notes, "LOW"), face, bary)
     n = N / np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-300)
     caster = RayCaster(H.V, H.F)
     near, _, _ = caster.nearest_both_ways(P, n, D)
