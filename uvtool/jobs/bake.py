@@ -94,8 +94,9 @@ def bake_files(high, low, outdir, maps=("normal",), resolution=2048, max_distanc
         raise InputError(f"unknown image format {fmt!r} (use {', '.join(BAKE_FORMATS)})")
     if bits not in (8, 16):
         raise InputError(f"image depth must be 8 or 16 bits, got {bits}")
-    if not 8 <= int(resolution) <= 16384:
-        raise InputError(f"resolution {resolution} out of range (8 to 16384)")
+    if not 8 <= int(resolution) <= 8192:
+        # per texel the bake holds about 150 bytes: 8192^2 is the last size within a few GB
+        raise InputError(f"bake resolution {resolution} out of range (8 to 8192)")
     if max_distance is not None and not (np.isfinite(max_distance) and max_distance > 0):
         raise InputError(f"--max-distance must be positive, got {max_distance}")
     if not 1 <= int(ao_rays) <= 4096:
