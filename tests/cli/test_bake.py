@@ -31,8 +31,8 @@ def digest(folder):
 
 
 def test_all_maps_written_deterministically(capfd, meshes, tmp_path):
-    args = ["bake", meshes / "high.obj", meshes / "low.obj", "--maps", "normal,object-normal,position,displacement,ao,id",
-            "--resolution", "128", "--ao-rays", "8"]
+    args = ["bake", meshes / "high.obj", meshes / "low.obj", "--maps",
+            "normal,object-normal,position,displacement,ao,id", "--resolution", "128", "--ao-rays", "8"]
     code, out, err = run(capfd, *args, "-o", tmp_path / "a", "--json")
     assert code == 0, err
     rep = json.loads(out)
@@ -73,29 +73,23 @@ def test_exr_keeps_positions_and_distances(capfd, meshes, tmp_path):
     assert np.all(read_image(tmp_path / "x" / "displacement.exr").reshape(-1)[mask] == 0)
 
 
-def test_low_without_uvs_is_refused_and_nothing_is_written(capfd, meshes, tmp_path):
-    code, _, err = run(capfd, "bake", meshes / "high.obj", meshes / "bare.obj", "-o", tmp_path / "o")
+@pytest.mark.parametrize("low, extra, fragment", [
+    ("bare.obj", [], "texture coordinates"),  # LOW without UVs
+    ("low.obj", ["--cage", "high.obj"], "cage"),  # a cage with other vertices than LOW
+    ("low.obj", ["--report", "low.obj"], "input"),  # a report over an input
+])
+def test_bad_inputs_are_refused_and_nothing_is_written(capfd, meshes, tmp_path, low, extra, fragment):
+    extra = [meshes / a if a.endswith(".obj") else a for a in extra]
+    code, _, err = run(capfd, "bake", meshes / "high.obj", meshes / low, "-o", tmp_path / "o", *extra)
     assert code == 2
-    assert_uvtool_error(err, "texture coordinates")
+    assert_uvtool_error(err, fragment)
     assert_nothing_written(tmp_path)
 
 
-def test_a_cage_with_other_vertices_is_refused(capfd, meshes, tmp_path):
-    code, _, err = run(capfd, "bake", meshes / "high.obj", meshes / "low.obj", "-o", tmp_path / "o",
-                       "--cage", meshes / "high.obj")
-    assert code == 2
-    assert_uvtool_error(err, "cage")
-    assert_nothing_written(tmp_path)
-
-
-def test_unknown_map_and_report_over_an_input(capfd, meshes, tmp_path):
+def test_unknown_map_is_a_usage_error(capfd, meshes, tmp_path):
     code, _, err = run(capfd, "bake", meshes / "high.obj", meshes / "low.obj", "-o", tmp_path / "o",
                        "--maps", "normal,curvature")
     assert code == 2 and "curvature" in err
-    code, _, err = run(capfd, "bake", meshes / "high.obj", meshes / "low.obj", "-o", tmp_path / "o",
-                       "--report", meshes / "low.obj")
-    assert code == 2
-    assert_uvtool_error(err, "input")
     assert_nothing_written(tmp_path)
 
 
