@@ -309,7 +309,9 @@ def test_batch_reports_a_job_killed_by_sigsegv_and_finishes_the_others(big_torus
             if "summary" not in r}
     assert recs["segv-me.obj"]["status"] == "failed" and recs["segv-me.obj"]["signal"] == "SIGSEGV"
     assert recs["bar-straight.obj"]["status"] == "ok" and recs["torus.obj"]["status"] == "ok"
-    assert sorted(os.listdir(out)) == ["bar-straight.obj", "torus.obj"]
+    # the outputs and their stamps (what made them: `batch` skips them next time), nothing else
+    assert sorted(os.listdir(out)) == [".bar-straight.obj.uvtool-stamp.json", ".torus.obj.uvtool-stamp.json",
+                                       "bar-straight.obj", "torus.obj"]
     assert wait_for(lambda: not live_group(proc.pid), GONE_WITHIN)
 
 

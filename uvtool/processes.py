@@ -92,6 +92,32 @@ def die_with_parent(parent=None, ignore_interrupt=True):
     threading.Thread(target=_watch, args=(parent,), daemon=True, name="uvtool-parent-watch").start()
 
 
+#: the most pool workers a command starts by default (more rarely pays on one mesh)
+MAX_DEFAULT_WORKERS = 4
+
+
+def cpu_share(parallel=1):
+    """Worker processes one command may start: ``$UVTOOL_WORKERS`` if set; else 1 under a
+    parallel make (``make -j``: make already runs a job per core); else the CPUs shared
+    among `parallel` commands running at once (at least 1, at most `MAX_DEFAULT_WORKERS`).
+
+    So that ``make -jN`` or ``uvtool batch -j N`` do not start N times a pool per core.
+    """
+    env = os.environ.get("UVTOOL_WORKERS", "")
+    if env.isdigit() and int(env) > 0:
+        return int(env)
+    if _parallel_make(os.environ.get("MAKEFLAGS", "")):
+        return 1
+    return max(1, min(MAX_DEFAULT_WORKERS, (os.cpu_count() or 1) // max(1, int(parallel))))
+
+
+def _parallel_make(makeflags):
+    """True when MAKEFLAGS says make runs jobs in parallel (``-j``, or GNU make's jobserver)."""
+    import re
+
+    return bool(re.search(r"(?:^|\s)-j|--jobserver-(?:auth|fds)", makeflags))
+
+
 def release_memory():
     """Give the C heap's free pages back to the system (glibc's ``malloc_trim``); elsewhere nothing.
 

@@ -66,9 +66,61 @@ def test_batch_outputs_identical_across_jobs_and_skipped_when_up_to_date(capfd, 
     old = tmp_path / "j2" / "torus.obj"
     os.utime(old, (1, 1))
     assert run(capfd, "batch", "unwrap", "-g", str(ROOT / "sample_meshes" / "*.obj"), "-o",
-               str(tmp_path / "j2" / "{stem}.obj"), "--report", rep, "--", "--resolution", "256")[0] == 0
+               str(tmp_path / "j2" / "{stem}.obj"), "--report", rep, "--", "--resolution", "256",
+               "--layout", str(tmp_path / "j2" / "{stem}.png"))[0] == 0
     recs, summ = _records(rep)
     assert summ["ok"] == 1 and [os.path.basename(r["inputs"][0]) for r in recs if r["status"] == "ok"] == ["torus.obj"]
+
+
+def _unwrap_disk(capfd, tmp_path, *args):
+    """`batch unwrap` of the planar disk into tmp_path/out; the status of its one job."""
+    rep = tmp_path / "r.jsonl"
+    code, _, err = run(capfd, "batch", "unwrap", "-g", str(ROOT / "sample_meshes" / "planar-disk.obj"),
+                       "-o", str(tmp_path / "out" / "{stem}.obj"), "--report", rep, "--", *args)
+    assert code == 0, err
+    return _records(rep)[0][0]["status"]
+
+
+def test_skipping_knows_when_the_arguments_or_the_uvtool_version_change(capfd, tmp_path, monkeypatch):
+    """Newer outputs are not enough: the stamp beside them must name the same command line and uvtool."""
+    import uvtool
+
+    assert _unwrap_disk(capfd, tmp_path, "--resolution", "256") == "ok"
+    stamp = tmp_path / "out" / ".planar-disk.obj.uvtool-stamp.json"
+    assert json.loads(stamp.read_text())["args"][-2:] == ["--resolution", "256"]
+    assert _unwrap_disk(capfd, tmp_path, "--resolution", "256") == "skipped"  # nothing changed
+    assert _unwrap_disk(capfd, tmp_path, "--resolution", "512", "--padding", "8") == "ok"  # new settings: redone
+    assert _unwrap_disk(capfd, tmp_path, "--resolution", "512", "--padding", "8") == "skipped"
+    monkeypatch.setattr(uvtool, "__version__", uvtool.__version__ + ".dev1")
+    assert _unwrap_disk(capfd, tmp_path, "--resolution", "512", "--padding", "8") == "ok"  # another uvtool: redone
+    assert _unwrap_disk(capfd, tmp_path, "--resolution", "512", "--padding", "8") == "skipped"
+    stamp.unlink()  # outputs made by something else (no stamp) are not trusted
+    assert _unwrap_disk(capfd, tmp_path, "--resolution", "512", "--padding", "8") == "ok"
+
+
+def test_inputs_and_outputs_as_file_urls_same_bytes_and_stamps(capfd, tmp_path):
+    """fsspec URLs: the job runs on local copies, its outputs are committed to their URLs."""
+    pytest.importorskip("fsspec")
+    samples = ROOT / "sample_meshes"
+    url = (tmp_path / "store").as_uri()
+    plain = tmp_path / "plain"
+    for target, pattern in ((str(plain), str(samples / "*.obj")), (url, (samples).as_uri() + "/*.obj")):
+        rep = tmp_path / "r.jsonl"
+        code, _, err = run(capfd, "batch", "unwrap", "-g", pattern, "-o", target + "/{stem}.obj", "-j", "2",
+                           "--report", rep, "--", "--resolution", "256", "--layout", target + "/{stem}.png")
+        assert code == 0, err
+    recs, summ = _records(rep)
+    assert summ["ok"] == summ["jobs"] == len(list(samples.glob("*.obj")))
+    assert all(r["inputs"][0].startswith("file://") and r["outputs"][0].startswith(url) for r in recs)
+    assert all(r["report"]["input"] == r["inputs"][0] for r in recs)  # the report names the URLs
+    # the same bytes; a mesh's header names its source as given
+    assert {k: v.replace(b"source: file://", b"source: ") for k, v in _tree(tmp_path / "store").items()} == _tree(plain)
+    assert not [p for p in (tmp_path / "store").iterdir() if p.name.endswith(".tmp")]
+    code, _, err = run(capfd, "batch", "unwrap", "-g", (samples).as_uri() + "/*.obj", "-o", url + "/{stem}.obj",
+                       "--report", rep, "--", "--resolution", "256", "--layout", url + "/{stem}.png")
+    assert code == 0 and _records(rep)[1]["skipped"] == len(recs)  # stamps read through the URL
+    code, _, err = run(capfd, "batch", "unwrap", "-g", (tmp_path / "none").as_uri() + "/*.obj", "-o", "x.obj")
+    assert code == 2 and "no file matches" in err
 
 
 def test_batch_manifest_timeout_and_isolation(capfd, tmp_path, monkeypatch):

@@ -21,7 +21,7 @@ import numpy as np
 from ..geometry.measures import doublearea, signed_doublearea_2d
 from ..param import get_method
 from ..param.projection import nearly_planar
-from ..processes import die_with_parent, release_memory
+from ..processes import cpu_share, die_with_parent, release_memory
 from . import coarse as _coarse
 from .charts import disk_faces, flatten_chart, local_mesh, triangle_charts
 from .coarse import COARSE_ABOVE, coarse_parts, interpolate_map, simplify
@@ -537,11 +537,9 @@ def _coarse_charts(Vc, Fc, method, max_stretch, flatten_options, pool, with_maps
 
 
 def default_workers():
-    """``$UVTOOL_WORKERS`` if set, else the number of CPUs (at most 4)."""
-    env = os.environ.get("UVTOOL_WORKERS")
-    if env and env.isdigit() and int(env) > 0:
-        return int(env)
-    return max(1, min(4, os.cpu_count() or 1))
+    """``$UVTOOL_WORKERS`` if set, else the number of CPUs (at most 4), 1 under ``make -j``
+    (`uvtool.processes.cpu_share`)."""
+    return cpu_share()
 
 
 def _flatten_task(args):

@@ -38,17 +38,27 @@ def _shape(command):
               help="Kill a job that runs longer (it counts as failed).")
 @click.option("--report", type=click.Path(dir_okay=False), default=None, metavar="FILE",
               help="Per-job results as JSON lines (in input order) and a last summary line.")
-@click.option("--force", is_flag=True, help="Run jobs whose outputs are newer than their inputs too.")
+@click.option("--force", is_flag=True, help="Run up-to-date jobs too.")
+@click.option("--workers", type=click.IntRange(1, 256), default=None, metavar="N",
+              help="Each job's own worker processes (UVTOOL_WORKERS). Default: the CPUs shared among "
+                   "--jobs (1 to 4), 1 under make -j or on a cluster.")
+@click.option("--cluster", default=None, metavar="SPEC",
+              help="Run the jobs on Dask distributed, in warm workers: local:N (N worker processes here) or "
+                   "tcp://HOST:PORT (a running scheduler). Needs uvtool[cluster]; see docs/batch.md.")
+@click.option("--retries", type=click.IntRange(0, 100), default=0, show_default=True, metavar="K",
+              help="With --cluster: run a job lost with its worker (killed, out of memory) up to K more times.")
 @verbosity
 @click.pass_context
-def batch(ctx, command, extra, patterns, manifest, output, jobs, timeout, report, force):
+def batch(ctx, command, extra, patterns, manifest, output, jobs, timeout, report, force, workers, cluster, retries):
     """Run COMMAND over many files: one isolated process per file, --jobs at a time.
 
     Arguments after -- go to every job (templates filled), e.g.
 
         uvtool batch unwrap -g 'meshes/*.obj' -o 'out/{stem}.obj' -j 2 -- --resolution 1024
 
-    A job whose outputs all exist and are newer than its inputs is skipped (as make does).
+    A job is skipped when its outputs all exist, are newer than its inputs and were made by
+    the same command, arguments and uvtool version (a hidden .NAME.uvtool-stamp.json beside
+    the first output). Paths may be fsspec URLs (file://, s3://, gs://).
     Exit code: 0 if every job succeeded or was skipped, 1 if any failed or timed out,
     2 for a usage error.
     """
@@ -58,6 +68,12 @@ def batch(ctx, command, extra, patterns, manifest, output, jobs, timeout, report
     extra = [a for a in extra if a != "--"] if extra[:1] == ("--",) else list(extra)
     if bool(patterns) == bool(manifest):
         raise click.UsageError("give --glob patterns or a --manifest (one of them)")
+    if cluster:
+        from ..jobs.cluster import check_spec
+
+        check_spec(cluster)  # a bad spec, or no Dask, before any job is made
+    elif retries:
+        raise click.UsageError("--retries needs --cluster (a local job is never lost with its worker)")
     from ..jobs.report import check_outputs
 
     check_outputs(report, inputs=[manifest] if manifest else [])  # before any job runs
@@ -78,7 +94,8 @@ def batch(ctx, command, extra, patterns, manifest, output, jobs, timeout, report
             log.warning("%s: %s: %s", " ".join(rec["inputs"]) or "(no input)", status, rec.get("error", ""))
 
     try:
-        records = run_batch(job_list, workers=jobs, timeout=timeout, force=force, progress=progress)
+        records = run_batch(job_list, workers=jobs, timeout=timeout, force=force, progress=progress, cluster=cluster,
+                            retries=retries, job_workers=workers)
     finally:
         if bar is not None:
             bar.__exit__(None, None, None)

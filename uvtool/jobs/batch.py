@@ -4,26 +4,33 @@ Each job is a separate process (``python -m uvtool SUBCOMMAND ...``), so a crash
 (``timeout``) or an error in one file never touches the others. Jobs come from globs with
 an output template, or from a manifest; templates (``{stem}``, ``{name}``, ``{dir}``,
 ``{ext}``, ``{index}``) are filled in the output path and in the extra arguments. A job whose
-outputs are all newer than its inputs is skipped, as make does. Results are reported in
-input order, one JSON object per job, whatever the number of workers.
+outputs are all newer than its inputs and were made by the same command, arguments and uvtool
+version (the job's stamp, a hidden ``.NAME.uvtool-stamp.json`` beside its first output) is
+skipped. Results are reported in input order, one JSON object per job, whatever the number of
+workers and wherever they run (`uvtool.jobs.cluster` runs the same jobs on a Dask cluster,
+in warm workers). Paths may be fsspec URLs (`uvtool.io.remote`): a job then runs on local
+copies and its outputs are committed to their URLs when it succeeds.
 """
 
 import contextlib
 import glob as globmod
 import json
 import os
+import posixpath
 import shlex
 import signal
 import subprocess
-import sys
 import tempfile
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
-from ..errors import InputError
-from ..processes import signal_name
+from ..errors import InputError, UvtoolError
+from ..io import remote
+from ..processes import cpu_share
+from .runner import KILL, STABLE_FIELDS, _remove_partial, base_record, job_command, run_staged  # noqa: F401
+
 
 @dataclass
 class Job:
@@ -46,7 +53,8 @@ def _fill(text, path, index):
         return text.format(stem=stem, name=os.path.basename(path), dir=os.path.dirname(path) or ".",
                            ext=ext, index=index)
     except (KeyError, IndexError, ValueError) as exc:
-        raise InputError(f"bad template {text!r}: {exc} (use {{stem}}, {{name}}, {{dir}}, {{ext}}, {{index}})") from None
+        raise InputError(f"bad template {text!r}: {exc} "
+                         "(use {stem}, {name}, {dir}, {ext}, {index})") from None
 
 
 def _outputs_in(args):
@@ -64,9 +72,15 @@ def _inputs_in(args):
     return [args[k + 1] for k, a in enumerate(args[:-1]) if a in flags]
 
 
+def _glob(pattern):
+    if remote.is_url(pattern):
+        return remote.glob(pattern)
+    return [f for f in globmod.glob(pattern, recursive=True) if os.path.isfile(f)]
+
+
 def jobs_from_globs(command, patterns, output, extra, prints_json=True):
     """Jobs for every file matching the glob patterns (sorted, each once)."""
-    files = sorted({f for p in patterns for f in globmod.glob(p, recursive=True) if os.path.isfile(f)})
+    files = sorted({f for p in patterns for f in _glob(p)})
     if not files:
         raise InputError(f"no file matches {' '.join(patterns)}")
     jobs = []
@@ -119,16 +133,42 @@ def jobs_from_manifest(command, path, extra, takes_input=True, prints_json=True)
     return jobs
 
 
+def stamp_path(job):
+    """The job's stamp: a hidden JSON file beside its first output (None without outputs)."""
+    if not job.outputs:
+        return None
+    first = job.outputs[0].rstrip("/")
+    join, split = (posixpath.join, posixpath.split) if remote.is_url(first) else (os.path.join, os.path.split)
+    folder, name = split(first)
+    return join(folder, f".{name}.uvtool-stamp.json")
+
+
+def stamp(job):
+    """What made the job's outputs: uvtool's version and the full command line (a dict)."""
+    import uvtool
+
+    return {"uvtool": uvtool.__version__, "args": list(job.args)}
+
+
+def write_stamp(job):
+    """Record that the job's outputs were made by its command, arguments and this uvtool."""
+    path = stamp_path(job)
+    if path is not None:
+        remote.write_text(path, json.dumps(stamp(job), sort_keys=True) + "\n")
+
+
 def up_to_date(job):
-    """True if every output exists and is newer than every input (make's rule)."""
+    """True if every output exists, is newer than every input (make's rule), and the job's
+    stamp says the same command, arguments and uvtool version made them."""
     if not job.outputs:
         return False
     try:
-        newest_in = max(os.path.getmtime(p) for p in job.inputs + job.extra_inputs) if job.inputs else 0.0
-        oldest_out = min(os.path.getmtime(p) for p in job.outputs)
-    except OSError:
+        newest_in = max(remote.modified(p) for p in job.inputs + job.extra_inputs) if job.inputs else 0.0
+        oldest_out = min(remote.modified(p) for p in job.outputs)
+        made_by = json.loads(remote.read_text(stamp_path(job)))
+    except (OSError, ValueError):
         return False
-    return oldest_out >= newest_in
+    return oldest_out >= newest_in and made_by == stamp(job)
 
 
 class _Running:
@@ -142,7 +182,7 @@ class _Running:
     def add(self, job, proc):
         with self.lock:
             if self.stopping:
-                _kill_group(proc.pid, signal.SIGKILL)
+                _kill_tree(proc)
             self.procs[job.index] = (job, proc)
 
     def remove(self, job):
@@ -155,117 +195,123 @@ class _Running:
             self.stopping = True
             running = list(self.procs.values())
         for _, proc in running:
-            _kill_group(proc.pid, signal.SIGTERM)
+            _kill_tree(proc, signal.SIGTERM)
         deadline = time.monotonic() + grace
         for job, proc in running:
             try:
                 proc.wait(max(0.0, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
                 pass
-            _kill_group(proc.pid, signal.SIGKILL)
+            _kill_tree(proc)
             _remove_partial(job)
 
 
-def _kill_group(pgid, sig):
+def _kill_tree(proc, sig=KILL):
+    """Signal a job's whole process group (POSIX: it runs in its own session), or only the
+    job where there are no groups (Windows: its children end with it, `die_with_parent`)."""
     with contextlib.suppress(OSError):
-        os.killpg(pgid, sig)
+        if hasattr(os, "killpg"):
+            os.killpg(proc.pid, sig)
+        elif sig == KILL:
+            proc.kill()
+        else:
+            proc.terminate()
 
 
-def job_command(job):
-    """The job's command line: options first, then ``--`` and the inputs (a file named
-    ``-v.obj`` is an input, not an option)."""
-    n = len(job.inputs)
-    opts = job.args[1 + n:] + (["--json"] if job.prints_json else [])
-    tail = ["--"] + job.inputs if n else []
-    return [sys.executable, "-m", "uvtool", "-q", job.args[0]] + opts + tail
-
-
-def run_job(job, timeout=None, env=None, running=None):
-    """Run one job in its own process group (session); returns its result record.
+class _Subprocess:
+    """Runs a staged job as ``python -m uvtool`` in its own process group (session).
 
     The job's output goes to unnamed temporary files, not pipes: the job's end is its own
     exit, whatever its children do with inherited descriptors; its whole group is then
     killed, so that nothing it started outlives it.
     """
-    t0 = time.perf_counter()
-    rec = {"index": job.index, "command": job.args[0], "inputs": job.inputs, "outputs": job.outputs,
-           "args": job.args[1:]}
-    running = running or _Running()
-    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
-        try:
-            for o in job.outputs:  # pipelines expect `mkdir -p` of the output folders
-                os.makedirs(os.path.dirname(os.path.abspath(o)), exist_ok=True)
-            proc = subprocess.Popen(job_command(job), stdin=subprocess.DEVNULL, stdout=out, stderr=err, env=env,
-                                    start_new_session=True, text=True)
-        except OSError as exc:
-            return dict(rec, status="failed", exit_code=None, error=f"could not start: {exc}", seconds=0.0)
-        running.add(job, proc)
-        try:
+
+    def __init__(self, timeout, env, running):
+        self.timeout, self.env, self.running = timeout, env, running
+
+    def __call__(self, job, env):
+        with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
             try:
-                code = proc.wait(timeout=timeout)
-            except subprocess.TimeoutExpired:
-                code = None
-            _kill_group(proc.pid, signal.SIGKILL)  # the job's leftovers (none, normally)
-            if code is None:
-                proc.wait()
-        finally:
-            running.remove(job)
-        seconds = round(time.perf_counter() - t0, 3)
-        if code is None:
-            _remove_partial(job)
-            return dict(rec, status="timeout", exit_code=None, error=f"timed out after {timeout:g} s",
-                        seconds=seconds)
-        out.seek(0)
-        err.seek(0)
-        text, lines = out.read(), [ln for ln in err.read().splitlines() if ln.strip()]
-    rec.update(exit_code=code, seconds=seconds)
-    if code == 0:
-        rec["status"] = "ok"
-        try:
-            rec["report"] = json.loads(text) if text.strip() else None
-        except json.JSONDecodeError:
-            rec["report"] = None
-    elif code < 0:  # died by a signal (a crash, the OOM killer): nothing of it can be trusted
-        rec.update(status="failed", signal=signal_name(code), error=f"killed by {signal_name(code)}")
-        _remove_partial(job)
-    else:
-        rec["status"] = "failed"
-        rec["error"] = lines[-1] if lines else f"exit code {code}"
-    return rec
+                proc = subprocess.Popen(job_command(job), stdin=subprocess.DEVNULL, stdout=out, stderr=err,
+                                        env=dict(self.env or os.environ, **env), start_new_session=True, text=True)
+            except OSError as exc:
+                return 127, "", f"could not start: {exc}"
+            self.running.add(job, proc)
+            try:
+                try:
+                    code = proc.wait(timeout=self.timeout)
+                except subprocess.TimeoutExpired:
+                    code = None
+                _kill_tree(proc)  # the job's leftovers (none, normally)
+                if code is None:
+                    proc.wait()
+            finally:
+                self.running.remove(job)
+            out.seek(0)
+            err.seek(0)
+            return code, out.read(), err.read()
 
 
-def _remove_partial(job):
-    """A killed job may leave its temporary files (never its outputs, which are renamed last)."""
-    for o in job.outputs:
-        folder = os.path.dirname(os.path.abspath(o)) or "."
-        prefix = "." + os.path.basename(o) + "."
-        try:
-            for name in os.listdir(folder):
-                if name.startswith(prefix):
-                    os.unlink(os.path.join(folder, name))
-        except OSError:
-            pass
+def run_job(job, timeout=None, env=None, running=None):
+    """Run one job in a process of its own; returns its result record."""
+    return run_staged(job, _Subprocess(timeout, env, running or _Running()), timeout)
 
 
-def run_batch(jobs, workers=1, timeout=None, force=False, progress=None):
-    """Run jobs with `workers` processes at a time; returns the records in job order.
+def run_batch(jobs, workers=1, timeout=None, force=False, progress=None, cluster=None, retries=0,
+              job_workers=None):
+    """Run jobs, `workers` at a time or on a Dask cluster; returns the records in job order.
+
+    Parameters
+    ----------
+    jobs : list of Job
+    workers : int
+        Jobs at a time on this machine, each in a process of its own (without `cluster`).
+    timeout : float, optional
+        Seconds after which a job is killed (status ``timeout``).
+    force : bool
+        Run up-to-date jobs too.
+    progress : callable, optional
+        Called with each record as it is known.
+    cluster : str, optional
+        ``local:N`` or a scheduler's address: the jobs run in warm workers there
+        (`uvtool.jobs.cluster`), with the same records.
+    retries : int
+        Times a job lost with its worker (killed, out of memory) is run again (cluster only).
+    job_workers : int, optional
+        Each job's own pool (``UVTOOL_WORKERS``); default `uvtool.processes.cpu_share`
+        of `workers` (1 on a cluster: each worker thread runs a job).
 
     An exception in the caller's thread while jobs run (SIGTERM, Ctrl-C) stops every running
     job and its group, removes their temporaries and propagates.
     """
-    env = dict(os.environ)
-    if workers > 1:
-        env.setdefault("UVTOOL_WORKERS", "1")  # no nested parallelism: the jobs share the cores
+    if job_workers is None:
+        job_workers = 1 if cluster else cpu_share(workers)
     records = [None] * len(jobs)
+    by_index = {j.index: j for j in jobs}
     todo = []
     for j in jobs:
         if not force and up_to_date(j):
-            records[j.index] = {"index": j.index, "command": j.args[0], "inputs": j.inputs, "outputs": j.outputs,
-                                "args": j.args[1:], "status": "skipped", "exit_code": None, "seconds": 0.0}
+            records[j.index] = dict(base_record(j), status="skipped", exit_code=None, seconds=0.0)
             if progress:
                 progress(records[j.index])
         else:
             todo.append(j)
+
+    def done(rec):
+        records[rec["index"]] = rec
+        if rec["status"] == "ok":
+            with contextlib.suppress(UvtoolError):  # no stamp: the job is redone next time, no harm
+                write_stamp(by_index[rec["index"]])
+        if progress:
+            progress(rec)
+
+    if cluster:
+        from .cluster import run_on_cluster
+
+        for rec in run_on_cluster(cluster, todo, timeout, {"UVTOOL_WORKERS": str(job_workers)}, retries):
+            done(rec)
+        return records
+    env = dict(os.environ, UVTOOL_WORKERS=str(job_workers))
     running = _Running()
 
     def one(job):
@@ -276,9 +322,7 @@ def run_batch(jobs, workers=1, timeout=None, force=False, progress=None):
     pool = ThreadPoolExecutor(max_workers=max(1, int(workers)))
     try:
         for rec in pool.map(one, todo):
-            records[rec["index"]] = rec
-            if progress:
-                progress(rec)
+            done(rec)
     except BaseException:
         running.stop()
         pool.shutdown(wait=True, cancel_futures=True)

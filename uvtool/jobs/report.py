@@ -40,10 +40,20 @@ def header(command, **fields):
     return {"uvtool_version": __version__, "command": command, **fields}
 
 
+#: set by `uvtool batch` for a job it runs on local copies of URLs: JSON {local path: URL}, so
+#: that outputs name their sources as given (the same bytes wherever the copies were made)
+SOURCE_NAMES_ENV = "UVTOOL_SOURCE_NAMES"
+
+
 def file_header(command, **sources):
     """The comment block written at the top of text outputs: ``uvtool VERSION COMMAND`` and
     one ``key: value`` line per source."""
-    return "\n".join([f"uvtool {__version__} {command}"] + [f"{k}: {v}" for k, v in sources.items()])
+    import json
+    import os
+
+    names = json.loads(os.environ.get(SOURCE_NAMES_ENV) or "{}")
+    return "\n".join([f"uvtool {__version__} {command}"] +
+                     [f"{k}: {names.get(str(v), v)}" for k, v in sources.items()])
 
 
 def check_outputs(*paths, inputs=()):
