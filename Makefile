@@ -18,7 +18,7 @@ $(RUNTIME): $(BIN)/python pyproject.toml
 	touch $(RUNTIME)
 
 $(TESTING): $(RUNTIME)
-	$(BIN)/python -m pip install --quiet -e '.[test,cholmod]'
+	$(BIN)/python -m pip install --quiet -e '.[test,cholmod,cluster]'
 	touch $(TESTING)
 
 demo: $(RUNTIME)
@@ -47,6 +47,7 @@ bench: $(TESTING)
 	$(BIN)/python benchmarks/unwrap_disk.py
 	$(BIN)/python benchmarks/atlas.py
 	$(BIN)/python benchmarks/render.py
+	$(BIN)/python benchmarks/batch.py
 
 clean:
 	rm -rf out .pytest_cache

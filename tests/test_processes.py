@@ -63,3 +63,21 @@ def test_terminate_on_signals_raises_in_the_main_thread_and_restores_the_handler
         time.sleep(1)  # the handler runs at the next bytecode
     assert exc.value.signum == signal.SIGTERM and exc.value.exit_code == 143
     assert signal.getsignal(signal.SIGTERM) is before
+
+
+def test_cpu_share_does_not_oversubscribe_under_make_or_batch(monkeypatch):
+    """One process per command under ``make -j``, the CPUs split among batch's jobs, the
+    variable first."""
+    from uvtool.processes import MAX_DEFAULT_WORKERS, cpu_share
+
+    monkeypatch.delenv("UVTOOL_WORKERS", raising=False)
+    monkeypatch.setattr(os, "cpu_count", lambda: 16)
+    monkeypatch.setenv("MAKEFLAGS", "")
+    assert cpu_share() == MAX_DEFAULT_WORKERS and cpu_share(8) == 2 and cpu_share(32) == 1
+    for flags in ("-j8 --jobserver-auth=fifo:/tmp/x", "k -j --jobserver-fds=3,4", "-j4"):
+        monkeypatch.setenv("MAKEFLAGS", flags)
+        assert cpu_share() == 1, flags
+    monkeypatch.setenv("MAKEFLAGS", "k")  # make without -j: the command may use the cores
+    assert cpu_share() == MAX_DEFAULT_WORKERS
+    monkeypatch.setenv("UVTOOL_WORKERS", "3")
+    assert cpu_share() == 3 and cpu_share(8) == 3

@@ -4,6 +4,10 @@
 #   make -C docs/examples -j2 MESHES=/path/to/assets OUT=/tmp/atlas UVTOOL=.venv/bin/uvtool
 #   make -C docs/examples -k -j2 MESHES=../../../shared/meshes/dirty   # -k: go on past bad files
 #
+# Under `make -j` each uvtool command uses one process (it reads make's MAKEFLAGS), so make's
+# jobs do not each start a pool per core; set UVTOOL_WORKERS=N to give every command N.
+# `uvtool batch` does the same job on one machine or a Dask cluster: docs/batch.md.
+#
 # Every rule writes its target atomically (uvtool never leaves a partial file), so an
 # interrupted make resumes cleanly and `make -j` is safe; make skips what is up to date.
 

@@ -62,8 +62,13 @@ def context():
 
 def _child(argv, out_path, err_path, env):
     """In the job's child: its own group, stdout and stderr to files, then ``python -m uvtool``."""
+    import gc
+
     from ..processes import die_with_parent
 
+    # the zygote's objects (every module) are never garbage: keep the collector from walking
+    # them at every full collection (and from touching their pages, shared with the zygote)
+    gc.freeze()
     if hasattr(os, "setsid"):
         os.setsid()  # a group of its own: a timeout kills what the job started too
     # SIGINT stays the job's own (uvtool's main turns it into a clean stop, as in a subprocess)
