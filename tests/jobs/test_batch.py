@@ -209,3 +209,26 @@ def test_an_input_named_like_an_option_is_an_input(capfd, tmp_path):
     rec = json.loads(rep.read_text().splitlines()[0])
     assert rec["status"] == "ok" and rec["report"]["input"].endswith("-v.obj")
     assert (tmp_path / "out" / "-v.obj").exists()
+
+
+@pytest.mark.parametrize("where", ["own process", "warm fork"])
+def test_timeout_where_there_are_no_process_groups(tmp_path, monkeypatch, where):
+    """Without os.killpg (Windows), --timeout still ends a hanging job: the job is killed
+    itself, and its children (here the spinning xatlas worker) die with it."""
+    from uvtool.baselines.xatlas_worker import FAULT_ENV
+    from uvtool.jobs.batch import Job, run_job
+
+    if where == "warm fork":
+        if not hasattr(os, "fork"):
+            pytest.skip("no fork")
+        from uvtool.jobs.warm import run_job_warm
+    monkeypatch.delattr(os, "killpg")
+    planar = str(ROOT / "sample_meshes" / "planar-disk.obj")
+    out = tmp_path / "x.obj"
+    job = Job(0, [planar], [str(out)], ["unwrap", planar, "-o", str(out), "-m", "xatlas"])
+    if where == "own process":
+        rec = run_job(job, timeout=3, env=dict(os.environ, **{FAULT_ENV: "hang"}))
+    else:
+        rec = run_job_warm(job, timeout=3, env={FAULT_ENV: "hang"})
+    assert rec["status"] == "timeout" and rec["exit_code"] is None and rec["error"] == "timed out after 3 s"
+    assert os.listdir(tmp_path) == []  # no output, no temporary
