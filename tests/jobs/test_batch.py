@@ -128,7 +128,8 @@ def test_batch_manifest_timeout_and_isolation(capfd, tmp_path, monkeypatch):
     manifest = tmp_path / "jobs.txt"
     manifest.write_text(
         "# input output args\n"
-        f"{samples / 'bar-straight.obj'} {tmp_path / 'twist.obj'} --handles {samples / 'bar-twist.json'} -m bilaplacian\n"
+        f"{samples / 'bar-straight.obj'} {tmp_path / 'twist.obj'} --handles {samples / 'bar-twist.json'} "
+        "-m bilaplacian\n"
         f'{{"input": "{samples / "bar-straight.obj"}", "output": "{tmp_path / "bad.obj"}", '
         f'"args": ["--handles", "{tmp_path / "missing.json"}"]}}\n')
     rep = tmp_path / "m.jsonl"

@@ -33,7 +33,7 @@ def _shape(command):
 @click.option("-o", "--output", default=None, metavar="TEMPLATE",
               help="Output path per input, e.g. 'out/{stem}-uv.obj' ({stem}, {name}, {dir}, {ext}, {index}).")
 @click.option("-j", "--jobs", type=click.IntRange(1, 256), default=1, show_default=True,
-              help="Worker processes.")
+              help="Jobs at a time, each in a process of its own (with --cluster, the workers' threads decide).")
 @click.option("--timeout", type=click.FloatRange(0, min_open=True), default=None, metavar="SECONDS",
               help="Kill a job that runs longer (it counts as failed).")
 @click.option("--report", type=click.Path(dir_okay=False), default=None, metavar="FILE",

@@ -12,6 +12,7 @@ runs more often than asked. Records come back as jobs finish; `run_batch` puts t
 order.
 """
 
+import asyncio
 import contextlib
 import logging
 import uuid
@@ -159,15 +160,16 @@ def run_on_cluster(spec, jobs, timeout=None, env=None, retries=0):
             for fut in pending:
                 job = by_key.pop(fut.key)
                 live.pop(fut.key)
-                if fut.status == "finished":
+                try:
                     rec = fut.result()
-                else:
-                    exc = fut.exception()
-                    if isinstance(exc, distributed.KilledWorker) and attempts[job.index] <= retries:
+                except distributed.KilledWorker as exc:
+                    if attempts[job.index] <= retries:
                         log.warning("%s: lost with its worker, run again (%d of %d)", " ".join(job.inputs),
                                     attempts[job.index], retries)
                         pending.add(submit(job))
                         continue
+                    rec = _lost(job, exc, attempts[job.index])
+                except (Exception, asyncio.CancelledError) as exc:  # cancelled elsewhere, or a bug: that job only
                     rec = _lost(job, exc, attempts[job.index])
                 fut.release()
                 yield rec
