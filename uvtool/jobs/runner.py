@@ -43,7 +43,8 @@ def staged(job):
     """The job with its URL paths replaced by local ones (URL inputs fetched), and that map.
 
     Plain paths are kept: a shared filesystem needs no copy. The local copies live in a
-    temporary folder removed at the end of the block, so `commit_outputs` goes inside it.
+    temporary folder removed at the end of the block, so `job_record` (which commits the
+    outputs to their URLs) runs inside it.
     """
     urls = list(dict.fromkeys(p for p in job.inputs + job.extra_inputs + job.outputs if remote.is_url(p)))
     if not urls:
