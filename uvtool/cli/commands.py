@@ -12,6 +12,7 @@ COMMANDS = {
     "morph": "uvtool.cli.morph:morph",
     "deform": "uvtool.cli.deform:deform",
     "transfer": "uvtool.cli.transfer:transfer",
+    "geometry-image": "uvtool.cli.geometry_image:geometry_image",
     "batch": "uvtool.cli.batch:batch",
 }
 
