@@ -26,7 +26,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from ..errors import ProcessingError
-from ..geometry.measures import vertex_normals
+from ..geometry.measures import signed_doublearea_2d, vertex_normals
 from ..metrics.distortion import face_singular_values
 from ..topology import boundary_loops, euler_characteristic
 from ..topology.cut import cut_along
@@ -288,7 +288,7 @@ def face_stretch(V, F, UV):
         ``sqrt(sum L2^2 A / sum A)`` over faces of 3D area A (1 at best).
     """
     s1, s2, area = face_singular_values(V, F, UV)
-    uv_area = np.abs(np.cross(UV[F[:, 1]] - UV[F[:, 0]], UV[F[:, 2]] - UV[F[:, 0]])) / 2
+    uv_area = np.abs(signed_doublearea_2d(UV, F)) / 2
     scale = np.sqrt(uv_area.sum() / area.sum())
     bad = s2 <= 1e-12 * max(float(np.abs(s1).max()), 1e-300)
     L2 = np.sqrt((1 / np.where(bad, 1, s1) ** 2 + 1 / np.where(bad, 1, s2) ** 2) / 2) * scale
@@ -532,9 +532,7 @@ def encode(V, F, size=257, method="mean-value", augment=8, stretch_iterations=5)
     """
     dm = cut_surface(V, F, size, method, augment, normals=vertex_normals(V, F), stretch_iterations=stretch_iterations)
     P, N, missing = sample_grid(dm, size)
-    UV = dm.UV
-    d = np.cross(np.c_[UV[dm.F[:, 1]] - UV[dm.F[:, 0]], np.zeros(len(dm.F))],
-                 np.c_[UV[dm.F[:, 2]] - UV[dm.F[:, 0]], np.zeros(len(dm.F))])[:, 2]
+    d = signed_doublearea_2d(dm.UV, dm.F)
     info = dict(dm.info, missing_texels=missing, flipped_uv=int((d <= 0).sum()))
     return P, N, info
 
