@@ -102,7 +102,8 @@ def homology_cut(V, F, root=0):
     f0, f1 = ef[dual, 0], ef[dual, 1]
     D = sp.coo_matrix((weight, (f0, f1)), shape=(m, m)).tocsr()
     T = minimum_spanning_tree(D + D.T).tocoo()
-    tree_pairs = np.unique(np.minimum(T.row, T.col) * m + np.maximum(T.row, T.col))
+    tr, tc = T.row.astype(np.int64), T.col.astype(np.int64)  # scipy's int32 indices: keys overflow
+    tree_pairs = np.unique(np.minimum(tr, tc) * m + np.maximum(tr, tc))
     pair = np.minimum(f0, f1) * m + np.maximum(f0, f1)
     in_c = np.isin(pair, tree_pairs)
     # faces sharing two edges: only one of them is the tree's (the one scipy kept: the lighter)
