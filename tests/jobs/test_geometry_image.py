@@ -179,3 +179,12 @@ def test_genus_four_shared_mesh_round_trip():
     assert dinfo["open_edges"] == 0
     d = surface_distance(m.V, m.F, X, Fd, samples=20000)
     assert d["rms_relative"] < 0.01
+
+
+def test_homology_cut_of_a_mesh_over_46k_faces():
+    # face-pair keys past 2^31 (scipy's spanning tree gives int32 indices)
+    V, F = torus(200, 120)
+    assert len(F) ** 2 > 2 ** 31
+    cut, gens = homology_cut(V, F)
+    assert gens == 2
+    assert _disk(F, cut, len(V)) == (1, 1)
