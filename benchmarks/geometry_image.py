@@ -1,7 +1,7 @@
 """Geometry images (issue 19): RMS and Hausdorff distance to the input against the grid size.
 
-A sphere (an icosphere of 40,962 vertices) and two shared closed meshes (the armadillo scan,
-genus 0, and fertility, genus 4) through `uvtool geometry-image` (the job functions the CLI
+A sphere (an icosphere of 40,962 vertices) and shared closed meshes (spot and the armadillo
+scan, genus 0; kitten, genus 1; fertility, genus 4) through `uvtool geometry-image` (the job functions the CLI
 calls: encode to a float32 EXR, then `--decode --reference`) at sizes 65, 129, 257 and 513.
 Distances are symmetric and exact point-to-triangle (`uvtool.metrics.distance`: 100,000
 area-uniform samples on each surface plus every vertex for the maxima), relative to the
@@ -9,7 +9,7 @@ input's bounding-box diagonal; "ratio" is the previous size's RMS over this one'
 error falling with the grid spacing squared). Time: encode (cut, map, sample, write) and decode
 (rebuild, weld, write), distances left out.
 
-    python benchmarks/geometry_image.py [--sizes 65 129 257 513] [--meshes sphere armadillo fertility]
+    python benchmarks/geometry_image.py [--sizes 65 129 257 513] [--meshes sphere spot armadillo kitten fertility]
                                         [--render DIR]
 """
 
@@ -24,7 +24,8 @@ import numpy as np
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 from common import SHARED_MESHES, machine_header  # noqa: E402
 
-MESHES = {"sphere": None, "armadillo": "closed/armadillo.obj", "fertility": "closed/fertility-genus4.off"}
+MESHES = {"sphere": None, "spot": "closed/spot.obj", "armadillo": "closed/armadillo.obj",
+          "kitten": "closed/kitten-genus1.obj", "fertility": "closed/fertility-genus4.off"}
 
 
 def sphere(path):

@@ -297,6 +297,11 @@ def face_stretch(V, F, UV):
     return L2, total
 
 
+#: exponent of the vertex stretch in `stretch_minimize`'s reweighting (1 in Yoshizawa et al.;
+#: smaller is slower but steadier on maps that start far from uniform)
+STRETCH_POWER = 1.0
+
+
 def stretch_minimize(V, F, UV, loop, iterations=5, W=None):
     """Lower the L2 stretch of a fixed-boundary map by reweighting (Yoshizawa, Belyaev and
     Seidel, "A fast and simple stretch-minimizing mesh parameterization", SMI 2004).
@@ -340,7 +345,7 @@ def stretch_minimize(V, F, UV, loop, iterations=5, W=None):
         num = np.bincount(F.ravel(), weights=np.repeat(area * L2 ** 2, 3), minlength=n)
         den = np.bincount(F.ravel(), weights=np.repeat(area, 3), minlength=n)
         sigma = np.sqrt(num / np.maximum(den, 1e-300))
-        W = (W @ sp.diags(1.0 / np.maximum(sigma, 1e-12))).tocsr()
+        W = (W @ sp.diags(np.maximum(sigma, 1e-12) ** -STRETCH_POWER)).tocsr()
         L = sp.diags(np.asarray(W.sum(axis=1)).ravel()) - W
         new = FixedSolver(L, loop, spd=False).solve(UV[loop])
         new[loop] = UV[loop]
