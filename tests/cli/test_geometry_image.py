@@ -22,22 +22,22 @@ def test_encode_decode_round_trip(capfd, caplog, tmp_path, sphere_obj):
     out = tmp_path / "out"
     out.mkdir()
     gim, nrm, rep = out / "g.exr", out / "n.exr", out / "r.json"
-    code, _, err = run(capfd, "geometry-image", sphere_obj, "-o", gim, "--size", "33", "--normals", nrm,
+    code, _, err = run(capfd, "geometry-image", sphere_obj, "-o", gim, "--size", "65", "--normals", nrm,
                        "--report", rep, "--samples", "5000", "-v")
     assert code == 0, err
     assert "RMS" in caplog.text and "Hausdorff" in caplog.text  # distances logged (stderr) at -v
     r = json.loads(rep.read_text())
-    assert r["command"] == "geometry-image" and r["size"] == 33
+    assert r["command"] == "geometry-image" and r["size"] == 65
     assert r["distance"]["rms"] < r["distance"]["hausdorff"] < 0.05
     img = read_image(gim)
-    assert img.dtype == np.float32 and img.shape == (33, 33, 3)
+    assert img.dtype == np.float32 and img.shape == (65, 65, 3)
     assert np.allclose(np.linalg.norm(read_image(nrm), axis=2), 1, atol=1e-5)
     mesh = out / "m.obj"
     code, _, err = run(capfd, "geometry-image", "--decode", gim, "-o", mesh, "--reference", sphere_obj,
                        "--no-weld", "--json", "--samples", "5000")
     assert code == 0, err
     d = read_mesh(mesh, with_uv=True)
-    assert len(d.V) == 33 ** 2 and len(d.F) == 2 * 32 ** 2 and d.UV is not None
+    assert len(d.V) == 65 ** 2 and len(d.F) == 2 * 64 ** 2 and d.UV is not None
     code, out_json, err = run(capfd, "geometry-image", "--decode", gim, "-o", mesh, "--reference", sphere_obj,
                               "--json", "--samples", "5000")
     assert code == 0, err

@@ -146,7 +146,7 @@ def test_surface_distance_of_a_mesh_to_itself_and_to_a_scaled_copy():
 def test_sphere_round_trip_error_falls_with_the_grid_squared():
     V, F = icosphere(4)
     rms = []
-    for size in (33, 65):
+    for size in (65, 129):
         P, N, info = encode(V, F, size, augment=2)
         assert P.shape == (size, size, 3) and info["missing_texels"] == 0 and info["flipped_uv"] == 0
         assert np.allclose(np.linalg.norm(N, axis=2), 1)
@@ -164,8 +164,8 @@ def test_sphere_round_trip_error_falls_with_the_grid_squared():
 
 def test_encoding_is_deterministic():
     V, F = icosphere(3)
-    a = encode(V, F, 17, augment=1)[0]
-    b = encode(V, F, 17, augment=1)[0]
+    a = encode(V, F, 33, augment=1)[0]
+    b = encode(V, F, 33, augment=1)[0]
     assert np.array_equal(a, b)
 
 

@@ -109,7 +109,7 @@ def _integer_lengths(length, total):
     return k
 
 
-def boundary_parameters(Vc, loop, vertex, size):
+def boundary_parameters(Vc, loop, vertex, size, quantum=1):
     """Perimeter parameters of the boundary loop of a cut surface, with boundary symmetry.
 
     Parameters
@@ -122,6 +122,9 @@ def boundary_parameters(Vc, loop, vertex, size):
         Original vertex of each cut vertex.
     size : int
         Grid size: the perimeter is ``P = 4 (size - 1)`` texel steps.
+    quantum : int
+        Path lengths and node positions are multiples of it (dividing ``2 (size - 1)``): the
+        map scaled down by `quantum` still has its nodes on texels.
 
     Returns
     -------
@@ -153,10 +156,10 @@ def boundary_parameters(Vc, loop, vertex, size):
     paths, seg_path = np.unique(path_key, return_inverse=True)
     plen = np.bincount(seg_of, weights=seg_len)  # per segment
     path_len = np.bincount(seg_path, weights=plen) / 2.0
-    if len(paths) > P // 2:
-        raise ProcessingError(f"the cut has {len(paths)} paths, more than the {P // 2} a {size} x {size} "
-                              "grid's perimeter can hold: use a larger --size")
-    steps = _integer_lengths(np.maximum(path_len, 1e-300), P // 2)
+    if len(paths) > P // 2 // quantum:
+        raise ProcessingError(f"the cut has {len(paths)} paths, more than the {P // 2 // quantum} the "
+                              "grid's perimeter can hold")
+    steps = _integer_lengths(np.maximum(path_len, 1e-300), P // 2 // quantum) * quantum
     seg_steps = steps[seg_path]
     seg_start = np.r_[0, np.cumsum(seg_steps)[:-1]]
     # within a segment: arc length, scaled to its whole number of steps
@@ -201,7 +204,7 @@ class DiskMap:
         self.V, self.N, self.F, self.UV, self.loop, self.t, self.vertex, self.info = V, N, F, UV, loop, t, vertex, info
 
 
-def disk_map(V, F, cut, size, method="mean-value", normals=None):
+def disk_map(V, F, cut, size, method="mean-value", normals=None, quantum=1):
     """Cut `F` along `cut` and map the disk onto the square ``[0, size - 1]^2`` (texel units).
 
     Parameters
@@ -216,6 +219,8 @@ def disk_map(V, F, cut, size, method="mean-value", normals=None):
         The fixed-boundary map (`MAPS`).
     normals : (n, 3) float64, optional
         Vertex normals carried along (default: area-weighted).
+    quantum : int
+        Of `boundary_parameters`.
 
     Returns
     -------
@@ -229,7 +234,7 @@ def disk_map(V, F, cut, size, method="mean-value", normals=None):
                               f"Euler characteristic {euler_characteristic(Fc)})")
     N0 = vertex_normals(V, F) if normals is None else normals
     Vc, Nc = V[vertex], N0[vertex]
-    loop, t, info = boundary_parameters(Vc, loops[0], vertex, size)
+    loop, t, info = boundary_parameters(Vc, loops[0], vertex, size, quantum)
     # corners inside a boundary edge: split that edge there
     corner_split = 0
     for c in (0.0, side, 2.0 * side, 3.0 * side):
@@ -309,7 +314,7 @@ def stretch_minimize(V, F, UV, loop, iterations=5, W=None):
     Each round divides the weights ``w_ij`` by the stretch ``sigma_j`` of vertex j (the area-
     weighted root mean square of its faces' L2 stretch) and solves again: weights stay
     positive, so with a convex boundary the map stays bijective. The map of the lowest total
-    stretch is kept (rounds stop when it rises).
+    stretch is kept (rounds stop when it rose twice in a row).
 
     Parameters
     ----------
@@ -350,11 +355,11 @@ def stretch_minimize(V, F, UV, loop, iterations=5, W=None):
         new = FixedSolver(L, loop, spd=False).solve(UV[loop])
         new[loop] = UV[loop]
         L2, total = face_stretch(V, F, new)
-        if not np.isfinite(total) or total >= history[-1]:
-            history.append(total)
-            break
         history.append(total)
-        best = new
+        if total < min(history[:-1]):
+            best = new
+        elif len(history) > 2 and total >= history[-2] >= history[-3]:
+            break  # rose twice in a row
     return best, history
 
 
@@ -380,8 +385,11 @@ def initial_cut(V, F):
     return cut, gens
 
 
-#: grid size of the cut search: the cut does not depend on the output's size
+#: grid size of the cut search and of the map: every output size samples the same map, scaled
 CUT_SIZE = 257
+#: the map's cut paths and nodes sit on multiples of this many texel steps of `CUT_SIZE`: on
+#: texels at every size of ``(CUT_SIZE - 1) / QUANTUM k + 1`` (65, 129, 257, 513, ...)
+QUANTUM = 4
 
 
 def cut_surface(V, F, size, method="mean-value", augment=8, normals=None, stretch_iterations=5):
@@ -390,8 +398,11 @@ def cut_surface(V, F, size, method="mean-value", augment=8, normals=None, stretc
     Each round maps the disk (`disk_map`, then `stretch_minimize`), finds the vertex of the
     surface (not yet on the cut) of the largest L2 stretch among its faces, and adds the
     shortest path from it to the cut. Rounds stop after `augment` of them, or when the total
-    stretch did not fall for two rounds; the cut of the lowest total stretch is kept, and
-    mapped at `size`. The search runs on a `CUT_SIZE` grid, so every size gets the same cut.
+    stretch did not fall for two rounds; the map of the lowest total stretch is kept. The search
+    runs on a `CUT_SIZE` grid and the kept map is scaled to `size`: every size samples the same
+    map. Nodes fall on texels, and the texels on the two sides of a cut on the same points,
+    when ``(size - 1) QUANTUM`` is a multiple of ``CUT_SIZE - 1`` (65, 129, 257, 513, ...); at
+    other sizes both sides still lie on the cut, but their texels interleave (nothing to weld).
 
     Returns
     -------
@@ -404,18 +415,18 @@ def cut_surface(V, F, size, method="mean-value", augment=8, normals=None, stretc
     best, history, worse = None, [], 0
 
     def mapped(cut, grid):
-        dm = disk_map(V, F, cut, grid, method, normals)
+        dm = disk_map(V, F, cut, grid, method, normals, quantum=QUANTUM)
         if stretch_iterations > 0:
             dm.UV, hist = stretch_minimize(dm.V, dm.F, dm.UV, dm.loop, stretch_iterations)
             dm.info["stretch_minimize"] = [float(h) for h in hist]
         return dm
 
     for it in range(augment + 1):
-        dm = mapped(cut, max(CUT_SIZE, size))
+        dm = mapped(cut, CUT_SIZE)
         L2, total = face_stretch(dm.V, dm.F, dm.UV)
         history.append(total)
-        if best is None or total < best[1]:
-            best, worse = (cut, total, it), 0
+        if best is None or total < best[2]:
+            best, worse = (dm, cut, total, it), 0
         else:
             worse += 1
         if it == augment or worse >= 2:
@@ -430,10 +441,11 @@ def cut_surface(V, F, size, method="mean-value", augment=8, normals=None, stretc
         if score[v] <= 0:
             break
         cut = np.vstack([cut, connect_point(G, cut_vertices(cut), v)])
-    cut, total, it = best
-    dm = mapped(cut, size)
+    dm, cut, total, it = best
+    scale = (size - 1) / (CUT_SIZE - 1)
+    dm.UV, dm.t = dm.UV * scale, dm.t * scale
     dm.info.update(genus_generators=int(gens), cut_edges=int(len(cut)), augmentations=int(it),
-                   stretch_l2=face_stretch(dm.V, dm.F, dm.UV)[1], stretch_history=[float(h) for h in history])
+                   stretch_l2=total, stretch_history=[float(h) for h in history])
     return dm
 
 
