@@ -188,3 +188,12 @@ def test_homology_cut_of_a_mesh_over_46k_faces():
     cut, gens = homology_cut(V, F)
     assert gens == 2
     assert _disk(F, cut, len(V)) == (1, 1)
+
+
+def test_harmonic_map_and_no_stretch_iterations():
+    V, F = icosphere(3)
+    P, _, info = encode(V, F, 65, method="harmonic", augment=0, stretch_iterations=0)
+    assert info["augmentations"] == 0 and "stretch_minimize" not in info
+    X, Fd, _, _, dinfo = decode(P)
+    assert dinfo["open_edges"] == 0
+    assert surface_distance(V, F, X, Fd, samples=5000)["rms_relative"] < 1e-3
