@@ -1,6 +1,6 @@
 """Cut graphs: edges along which a closed surface opens into one topological disk.
 
-Gu, Gortler and Hoppe, "Geometry Images", SIGGRAPH 2002, section 3: an initial cut through
+Gu, Gortler and Hoppe, "Geometry Images", SIGGRAPH 2002 (cutting): an initial cut through
 the genus, then augmentation through the point of worst geometric stretch.
 
 - Through the genus (`homology_cut`): the greedy homology basis of Erickson and Whittlesey
