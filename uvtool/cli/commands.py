@@ -13,6 +13,7 @@ COMMANDS = {
     "deform": "uvtool.cli.deform:deform",
     "transfer": "uvtool.cli.transfer:transfer",
     "bake": "uvtool.cli.bake:bake",
+    "geometry-image": "uvtool.cli.geometry_image:geometry_image",
     "batch": "uvtool.cli.batch:batch",
 }
 
