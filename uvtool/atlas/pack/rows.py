@@ -36,7 +36,24 @@ import numpy as np
 from .footprint import BIG
 
 
-def turn_profiles(k, dims, CP, RP, ncol, nrow):
+#: profile entries (footprint columns or rows) handled per block by `turn_profiles` and
+#: `_gaps`: their index temporaries (a few int64 per entry) stay a few MB whatever the
+#: footprints' total size (a 20,000-triangle soup packed: 168 -> 122 MB resident at peak, 50,000: 244 -> 178)
+BLOCK = 1 << 16
+
+
+def _blocks(length):
+    """Consecutive ranges ``[c0, c1)`` of items (entries per item: `length`) of about `BLOCK`
+    entries each (one item alone where it has more)."""
+    off = np.r_[0, np.cumsum(length)]
+    n, c0 = len(length), 0
+    while c0 < n:
+        c1 = max(c0 + 1, int(np.searchsorted(off, off[c0] + BLOCK, side="right")) - 1)
+        yield c0, min(c1, n)
+        c0 = c1
+
+
+def turn_profiles(k, dims, CP, RP, ncol, nrow, cols=True):
     """Profiles of every footprint turned by ``k_c`` quarter turns (counter-clockwise), flat.
 
     Rotation k maps pixel (i, j) of a ``W x H`` footprint to: k=1 ``(H-1-j, i)``,
@@ -52,10 +69,12 @@ def turn_profiles(k, dims, CP, RP, ncol, nrow):
         ``(W, H)`` of each footprint.
     CP, RP : (sum W, 2), (sum H, 2) int64
         Column and row profiles, chart after chart, at offsets `ncol`, `nrow` (n + 1,).
+    cols : bool
+        Also the column profiles (False: the row profiles only, ``CPt`` None).
 
     Returns
     -------
-    dims, CP, RP, ncol, nrow
+    dims, CPt, RPt, nc, nr
         The same for the turned footprints.
     """
     W, H = dims[:, 0], dims[:, 1]
@@ -65,18 +84,20 @@ def turn_profiles(k, dims, CP, RP, ncol, nrow):
     nr = np.r_[0, np.cumsum(Ht)]
 
     def gather(length, off, fn):
-        """Entries of every turned chart, `fn(turn, chart, index, W, H)` for each turn."""
-        c = np.repeat(np.arange(len(k)), length)
-        i = np.arange(len(c)) - off[c]
-        kc, Wc, Hc = k[c], W[c], H[c]
-        out = np.empty((len(c), 2), dtype=np.int64)
-        for turn in range(4):
-            m = np.flatnonzero(kc == turn)
-            if len(m):
-                out[m] = fn(turn, c[m], i[m], Wc[m], Hc[m])
+        """Entries of every turned chart, `fn(turn, chart, index, W, H)` for each turn, a block
+        of charts at a time."""
+        out = np.empty((int(off[-1]), 2), dtype=np.int64)
+        for c0, c1 in _blocks(length):
+            c = np.repeat(np.arange(c0, c1), length[c0:c1])
+            i = np.arange(off[c0], off[c1]) - off[c]
+            kc, Wc, Hc = k[c], W[c], H[c]
+            for turn in range(4):
+                m = np.flatnonzero(kc == turn)
+                if len(m):
+                    out[off[c0] + m] = fn(turn, c[m], i[m], Wc[m], Hc[m])
         return out
 
-    def cols(turn, c, i, Wc, Hc):
+    def cols_of(turn, c, i, Wc, Hc):
         if turn == 0:
             return CP[ncol[c] + i]
         if turn == 1:
@@ -87,7 +108,7 @@ def turn_profiles(k, dims, CP, RP, ncol, nrow):
         p = RP[nrow[c] + i]
         return np.stack([Wc - 1 - p[:, 1], Wc - 1 - p[:, 0]], 1)
 
-    def rows(turn, c, i, Wc, Hc):
+    def rows_of(turn, c, i, Wc, Hc):
         if turn == 0:
             return RP[nrow[c] + i]
         if turn == 1:
@@ -98,11 +119,11 @@ def turn_profiles(k, dims, CP, RP, ncol, nrow):
             return np.stack([Wc - 1 - p[:, 1], Wc - 1 - p[:, 0]], 1)
         return CP[ncol[c] + Wc - 1 - i]
 
-    CPt = gather(Wt, nc, cols)
-    RPt = gather(Ht, nr, rows)
-    empty = RPt[:, 0] > RPt[:, 1]
-    if empty.any():  # (a chart of several parts): the whole row
-        c = np.repeat(np.arange(len(k)), Ht)[empty]
+    CPt = gather(Wt, nc, cols_of) if cols else None
+    RPt = gather(Ht, nr, rows_of)
+    empty = np.flatnonzero(RPt[:, 0] > RPt[:, 1])
+    if len(empty):  # (a chart of several parts): the whole row
+        c = np.searchsorted(nr, empty, side="right") - 1
         RPt[empty] = np.stack([np.zeros(len(c), np.int64), Wt[c] - 1], 1)
     return np.stack([Wt, Ht], 1), CPt, RPt, nc, nr
 
@@ -112,16 +133,18 @@ def _gaps(a, b, Ht, RPa, RPb, nrow):
 
     Footprint ``b_i`` (row profiles `RPb`) at offset ``d_i`` from ``a_i`` (row profiles `RPa`),
     both on one base row, meets it in no row: ``d_i = max_j (rgt_a[j] - lft_b[j]) + 1`` over
-    the rows ``j < H_b`` (``H_b <= H_a``).
+    the rows ``j < H_b`` (``H_b <= H_a``); a block of pairs at a time.
     """
     h = Ht[b]
-    if len(h) == 0:
-        return np.zeros(0, dtype=np.int64)
-    start = np.cumsum(h) - h
-    pid = np.repeat(np.arange(len(h)), h)
-    j = np.arange(len(pid)) - start[pid]
-    g = RPa[nrow[a[pid]] + j, 1] - RPb[nrow[b[pid]] + j, 0] + 1
-    return np.maximum.reduceat(g, start)
+    out = np.zeros(len(h), dtype=np.int64)
+    for p0, p1 in _blocks(h):
+        hb = h[p0:p1]
+        start = np.cumsum(hb) - hb
+        pid = np.repeat(np.arange(p1 - p0), hb)
+        j = np.arange(len(pid)) - start[pid]
+        g = RPa[nrow[a[p0:p1]][pid] + j, 1] - RPb[nrow[b[p0:p1]][pid] + j, 0] + 1
+        out[p0:p1] = np.maximum.reduceat(g, start)
+    return out
 
 
 def _minplus(A, B):
@@ -194,15 +217,17 @@ def place(prof, R):
     Wt, Ht = np.where(k == 1, H, W), np.where(k == 1, W, H)
     order = np.lexsort((np.arange(n), -Wt, -Ht))
     # upright or upside down (the same box), whichever chain of neighbours is shortest
-    T = [turn_profiles(k + 2 * t, dims, CP, RP, ncol, nrow) for t in (0, 1)]
-    nc, nr = T[0][3], T[0][4]
+    # (row profiles only: the gaps need no columns)
+    T = [turn_profiles(k + 2 * t, dims, CP, RP, ncol, nrow, cols=False)[2] for t in (0, 1)]
+    nr = np.r_[0, np.cumsum(Ht)]
     a, b = order[:-1], order[1:]
-    M = np.stack([np.stack([_gaps(a, b, Ht, T[s][2], T[t][2], nr) for t in (0, 1)], 1) for s in (0, 1)], 1)
+    M = np.stack([np.stack([_gaps(a, b, Ht, T[s], T[t], nr) for t in (0, 1)], 1) for s in (0, 1)], 1)
+    del T
     up = np.zeros(n, dtype=np.int64)
     up[order] = chain_states(M)
     k += 2 * up
-    CPt = np.where(up[np.repeat(np.arange(n), Wt)][:, None] == 1, T[1][1], T[0][1])
-    RPt = np.where(up[np.repeat(np.arange(n), Ht)][:, None] == 1, T[1][2], T[0][2])
+    # each chart's profiles depend on its own turn only: those of the turns chosen
+    _, CPt, RPt, nc, nr = turn_profiles(k, dims, CP, RP, ncol, nrow)
     Wo, Ho = Wt[order], Ht[order]
     D = np.r_[0, np.cumsum(_gaps(a, b, Ht, RPt, RPt, nr))]  # column of each footprint in one long row
     E = D + Wo  # and its right end
