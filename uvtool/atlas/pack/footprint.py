@@ -39,7 +39,7 @@ import numpy as np
 
 from ...errors import InputError
 from ...geometry.hull import convex_hull_2d
-from ...raster.coverage import sat_pixels
+from ...raster.coverage import TRIANGLE_BLOCK, sat_pixels
 from ...raster.window import window_max, window_min
 
 #: grow of the footprint's pixel test, in pixels: absorbs the rounding of the final transform
@@ -55,6 +55,17 @@ BIG = 1 << 40
 #: diagonal, for +-1.5% utilization either way (building 0.854 -> 0.865, spot 0.714 -> 0.701)
 VARIANTS = (0.0,)
 TURN_AREA = 1e-3
+
+
+def entry_blocks(length, size):
+    """Consecutive ranges ``[c0, c1)`` of items (entries per item: `length`) of at most `size`
+    entries each (one item alone where it has more): big temporaries made a block at a time."""
+    off = np.r_[0, np.cumsum(length)]
+    n, c0 = len(length), 0
+    while c0 < n:
+        c1 = max(c0 + 1, int(np.searchsorted(off, off[c0] + size, side="right")) - 1)
+        yield c0, min(c1, n)
+        c0 = c1
 
 
 @dataclass
@@ -403,8 +414,9 @@ class Charts:
 
         Returns
         -------
-        X : (t, 3, 2) float64 -- triangles to rasterize conservatively
-        owner : (t,) int64 -- chart of each
+        blocks : iterator of (X (t, 3, 2) float64, owner (t,) int64)
+            The triangles to rasterize conservatively and the chart of each, about
+            `TRIANGLE_BLOCK` at a time (a soup's millions of pieces are never held at once)
         A, B : (s, 2) float64 -- end points of the selected boundary segments
         seg_chart : (s,) int64
         """
@@ -413,14 +425,21 @@ class Charts:
         seg, seg_chart = self.seg[ks], self.seg_chart[ks]
         A, B = q[seg[:, 0]], q[seg[:, 1]]
         npc = np.maximum(np.ceil(np.abs(B - A).max(axis=1, initial=0) / _PIECE), 1).astype(np.int64)
-        sid = np.repeat(np.arange(len(A)), npc)
-        k = np.arange(len(sid)) - np.repeat(np.cumsum(npc) - npc, npc)
-        D = B[sid] - A[sid]
-        P0 = A[sid] + D * (k / npc[sid])[:, None]
-        P1 = A[sid] + D * ((k + 1) / npc[sid])[:, None]
-        X = np.concatenate([np.stack([P0, P1, P1], axis=1), q[self.tri[kt]]])
-        owner = np.r_[seg_chart[sid], self.tri_chart[kt]]
-        return X, owner, A, B, seg_chart
+        tri, tri_chart = self.tri[kt], self.tri_chart[kt]
+
+        def blocks():
+            for s0, s1 in entry_blocks(npc, TRIANGLE_BLOCK):
+                n = npc[s0:s1]
+                sid = np.repeat(np.arange(s0, s1), n)
+                k = np.arange(len(sid)) - np.repeat(np.cumsum(n) - n, n)
+                D = B[sid] - A[sid]
+                P0 = A[sid] + D * (k / npc[sid])[:, None]
+                P1 = A[sid] + D * ((k + 1) / npc[sid])[:, None]
+                yield np.stack([P0, P1, P1], axis=1), seg_chart[sid]
+            for t0 in range(0, len(tri), TRIANGLE_BLOCK):
+                yield q[tri[t0:t0 + TRIANGLE_BLOCK]], tri_chart[t0:t0 + TRIANGLE_BLOCK]
+
+        return blocks(), A, B, seg_chart
 
     def profiles(self, s, r, v=0):
         """Dilated footprint profiles of every chart at scale `s` (pixels per unit).
@@ -452,19 +471,20 @@ class Charts:
         """
         q = self.variants[v][1] * s + (r + 0.5)  # footprint-local pixel coordinates, first pixel r
         dims = self.dims(s, r, v)
-        X, owner = self._pieces(q)[:2]
+        blocks = self._pieces(q)[0]
         ncol = np.r_[0, np.cumsum(dims[:, 0])]
         nrow = np.r_[0, np.cumsum(dims[:, 1])]
         cbot = np.full(ncol[-1], BIG)
         ctop = np.full(ncol[-1], -BIG)
         rlft = np.full(nrow[-1], BIG)
         rrgt = np.full(nrow[-1], -BIG)
-        for t, i, j in sat_pixels(X, None, eps=_EPS, chunk=_CHUNK):
-            c = owner[t]
-            np.minimum.at(cbot, ncol[c] + i, j)
-            np.maximum.at(ctop, ncol[c] + i, j)
-            np.minimum.at(rlft, nrow[c] + j, i)
-            np.maximum.at(rrgt, nrow[c] + j, i)
+        for X, owner in blocks:
+            for t, i, j in sat_pixels(X, None, eps=_EPS, chunk=_CHUNK):
+                c = owner[t]
+                np.minimum.at(cbot, ncol[c] + i, j)
+                np.maximum.at(ctop, ncol[c] + i, j)
+                np.minimum.at(rlft, nrow[c] + j, i)
+                np.maximum.at(rrgt, nrow[c] + j, i)
         if r > 0:
             # dilation by r: each footprint has r empty columns/rows on both sides, so the
             # windows never mix two charts
@@ -515,10 +535,11 @@ class Charts:
         st = W + 1  # one empty column closes every row, one empty row above and below
         base = np.r_[0, np.cumsum(np.where(sel, (H + 2) * st, 0))]
         canvas = np.zeros(int(base[-1]), dtype=bool)
-        X, owner, A, B, seg_chart = self._pieces(q, sel)
-        for t, i, j in sat_pixels(X, None, eps=_EPS, chunk=_CHUNK):
-            c = owner[t]
-            canvas[base[c] + (j + 1) * st[c] + i] = True
+        blocks, A, B, seg_chart = self._pieces(q, sel)
+        for X, owner in blocks:
+            for t, i, j in sat_pixels(X, None, eps=_EPS, chunk=_CHUNK):
+                c = owner[t]
+                canvas[base[c] + (j + 1) * st[c] + i] = True
         # winding number at cell centres, by the signed crossings of the centre rows: each
         # row of a block sums to zero (closed chains), so one cumulative sum serves all blocks
         lo, hi = np.minimum(A[:, 1], B[:, 1]), np.maximum(A[:, 1], B[:, 1])

@@ -33,24 +33,13 @@ import math
 
 import numpy as np
 
-from .footprint import BIG
+from .footprint import BIG, entry_blocks
 
 
 #: profile entries (footprint columns or rows) handled per block by `turn_profiles` and
 #: `_gaps`: their index temporaries (a few int64 per entry) stay a few MB whatever the
 #: footprints' total size (a 20,000-triangle soup packed: 168 -> 122 MB resident at peak, 50,000: 244 -> 178)
 BLOCK = 1 << 16
-
-
-def _blocks(length):
-    """Consecutive ranges ``[c0, c1)`` of items (entries per item: `length`) of about `BLOCK`
-    entries each (one item alone where it has more)."""
-    off = np.r_[0, np.cumsum(length)]
-    n, c0 = len(length), 0
-    while c0 < n:
-        c1 = max(c0 + 1, int(np.searchsorted(off, off[c0] + BLOCK, side="right")) - 1)
-        yield c0, min(c1, n)
-        c0 = c1
 
 
 def turn_profiles(k, dims, CP, RP, ncol, nrow, cols=True):
@@ -87,7 +76,7 @@ def turn_profiles(k, dims, CP, RP, ncol, nrow, cols=True):
         """Entries of every turned chart, `fn(turn, chart, index, W, H)` for each turn, a block
         of charts at a time."""
         out = np.empty((int(off[-1]), 2), dtype=np.int64)
-        for c0, c1 in _blocks(length):
+        for c0, c1 in entry_blocks(length, BLOCK):
             c = np.repeat(np.arange(c0, c1), length[c0:c1])
             i = np.arange(off[c0], off[c1]) - off[c]
             kc, Wc, Hc = k[c], W[c], H[c]
@@ -137,7 +126,7 @@ def _gaps(a, b, Ht, RPa, RPb, nrow):
     """
     h = Ht[b]
     out = np.zeros(len(h), dtype=np.int64)
-    for p0, p1 in _blocks(h):
+    for p0, p1 in entry_blocks(h, BLOCK):
         hb = h[p0:p1]
         start = np.cumsum(hb) - hb
         pid = np.repeat(np.arange(p1 - p0), hb)
