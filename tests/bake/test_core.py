@@ -95,6 +95,9 @@ def test_a_cage_gives_the_same_distances(spheres):
     caged = bake(low, high, ["displacement"], 256, 0.2, cage=low.V * 1.1)
     assert caged.hit.all()
     assert np.abs(caged.maps["displacement"] - res.maps["displacement"]).max() < 2e-3
+    # a cage that touches LOW (here: is LOW) falls back to the nearest hit either way
+    touching = bake(low, high, ["displacement"], 256, 0.2, cage=low.V)
+    assert np.array_equal(touching.maps["displacement"], res.maps["displacement"])
 
 
 def test_ambient_occlusion_under_a_disk():

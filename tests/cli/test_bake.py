@@ -21,6 +21,7 @@ def meshes(tmp_path_factory):
     atlas = build_atlas(V, F, resolution=128, padding=2)
     write_mesh(d / "low.obj", V, atlas.F, atlas.UV, atlas.FUV)
     write_mesh(d / "bare.obj", V, F)
+    write_mesh(d / "off.obj", V, atlas.F, atlas.UV + 2.0, atlas.FUV)
     Vh, Fh = icosphere(4)
     write_mesh(d / "high.obj", Vh, Fh)
     return d
@@ -77,6 +78,7 @@ def test_exr_keeps_positions_and_distances(capfd, meshes, tmp_path):
     ("bare.obj", [], "texture coordinates"),  # LOW without UVs
     ("low.obj", ["--cage", "high.obj"], "cage"),  # a cage with other vertices than LOW
     ("low.obj", ["--report", "low.obj"], "input"),  # a report over an input
+    ("off.obj", [], "no texel"),  # UVs outside the unit square
 ])
 def test_bad_inputs_are_refused_and_nothing_is_written(capfd, meshes, tmp_path, low, extra, fragment):
     extra = [meshes / a if a.endswith(".obj") else a for a in extra]

@@ -162,7 +162,8 @@ def bake(low, high, maps, resolution, max_distance, cage=None, ao_rays=32, ao_di
     max_distance : float
         Farthest hit looked for on either side of LOW (ignored with a cage).
     cage : (n, 3) float64, optional
-        LOW's vertices pushed outwards (same faces): rays go from the cage through LOW.
+        LOW's vertices pushed outwards (same faces): rays go from the cage through LOW (where
+        the cage touches LOW, the nearest hit within `max_distance` either way).
     ao_rays : int
         Hemisphere rays per texel for ``ao``.
     ao_distance : float, optional
@@ -186,6 +187,8 @@ def bake(low, high, maps, resolution, max_distance, cage=None, ao_rays=32, ao_di
     say("texels")
     pixel, face, bary = texel_samples(low.UV, low.FUV, R)
     t = len(pixel)
+    if t == 0:
+        raise InputError(f"LOW's texture coordinates cover no texel centre of [0, 1]^2 at {R} x {R}")
     caster = RayCaster(high.V, high.F, backend)
     T4 = mikktspace(low.V[low.F], low.normals, low.UV[low.FUV]) if "normal" in maps else None
     reach = ao_distance if ao_distance is not None else 0.25 * float(np.linalg.norm(np.ptp(high.V, axis=0)))
@@ -210,6 +213,9 @@ def bake(low, high, maps, resolution, max_distance, cage=None, ao_rays=32, ao_di
             hf, tt, hb = caster.first_hits(Q, d, np.where(ok, 2 * length, 0.0))
             X = Q + tt[:, None] * d
             offset = np.where(hf >= 0, np.einsum("ij,ij->i", np.nan_to_num(X - P), n_unit), np.nan)
+            if not ok.all():  # where the cage touches LOW, the nearest hit either way instead
+                k = np.flatnonzero(~ok)
+                hf[k], offset[k], hb[k] = caster.nearest_both_ways(P[k], n_unit[k], max_distance)
         else:
             hf, offset, hb = caster.nearest_both_ways(P, n_unit, max_distance)
         hit = hf >= 0
