@@ -180,3 +180,21 @@ def test_hard_surface_asset_baked_onto_itself_misses_no_texel(backend):
     # turned the other way) is the hit
     assert np.abs(np.abs(res.maps["normal"][solid]) - [0, 0, 1]).max() < 1e-5
     assert (res.maps["normal"][solid, 2] > 0).mean() > 0.9
+
+
+def test_worker_processes_bake_the_same_maps(spheres):
+    low, high, res = spheres
+    maps = ["normal", "object-normal", "position", "displacement", "ao"]
+    import uvtool.bake.core as core
+
+    one = bake(low, high, maps, 256, 0.2, ao_rays=4, workers=1)
+    limit = core.PARALLEL_TEXELS
+    core.PARALLEL_TEXELS = 1000  # 30,419 texels: shared among three processes
+    try:
+        two = bake(low, high, maps, 256, 0.2, ao_rays=4, workers=3)
+    finally:
+        core.PARALLEL_TEXELS = limit
+    assert one.info["workers"] == 1 and two.info["workers"] == 3
+    for m in maps:
+        assert np.array_equal(one.maps[m], two.maps[m]), m
+    assert np.array_equal(one.hit, two.hit) and np.array_equal(one.points, two.points)

@@ -15,18 +15,23 @@ prescribes for bakers and shaders: the stored normal ``x`` is the unit vector wi
 ``normalize(x_1 T + x_2 B + x_3 N)`` gets HIGH's normal back.
 """
 
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import InputError
 from ..geometry.tangents import mikktspace
+from ..processes import cpu_share, die_with_parent, release_memory
 from ..rays.cast import RayCaster
+from ..rays.registry import default_backend
 from .maps import MAP_CHANNELS
 from .texels import texel_samples
 
 #: texels baked at once (bounds the temporaries: a few hundred bytes each)
 TEXEL_BLOCK = 1 << 19
+#: texels from which a bake is shared among worker processes (below, forking costs more)
+PARALLEL_TEXELS = 1 << 17
 
 
 
@@ -146,7 +151,7 @@ def ambient_occlusion(caster, points, normals, rays, distance, seed_index, block
 
 
 def bake(low, high, maps, resolution, max_distance, cage=None, ao_rays=32, ao_distance=None, backend=None,
-         progress=None):
+         workers=None, progress=None):
     """Bake HIGH's attributes into LOW's atlas.
 
     Parameters
@@ -170,6 +175,9 @@ def bake(low, high, maps, resolution, max_distance, cage=None, ao_rays=32, ao_di
         Occluder reach of ``ao`` (default: a quarter of HIGH's bounding-box diagonal).
     backend : str, optional
         A ray backend of `uvtool.rays.registry.RAY_BACKENDS`.
+    workers : int, optional
+        Processes the texels are shared among (default `uvtool.processes.cpu_share`); bakes
+        of fewer than `PARALLEL_TEXELS` texels run in this process. The maps do not depend on it.
     progress : callable, optional
         Called with a stage name as the bake goes.
 
@@ -189,18 +197,114 @@ def bake(low, high, maps, resolution, max_distance, cage=None, ao_rays=32, ao_di
     t = len(pixel)
     if t == 0:
         raise InputError(f"LOW's texture coordinates cover no texel centre of [0, 1]^2 at {R} x {R}")
-    caster = RayCaster(high.V, high.F, backend)
     T4 = mikktspace(low.V[low.F], low.normals, low.UV[low.FUV]) if "normal" in maps else None
     reach = ao_distance if ao_distance is not None else 0.25 * float(np.linalg.norm(np.ptp(high.V, axis=0)))
-    ids = high.ids if high.ids is not None else np.zeros(len(high.F), dtype=np.int64)
-    out = {m: np.zeros((t, 1 if m == "id" else MAP_CHANNELS[m])) for m in maps}
-    P_all, n_all = np.zeros((t, 3)), np.zeros((t, 3))
-    hit_all, offset_all = np.zeros(t, dtype=bool), np.full(t, np.nan)
+    job = _Job(low, high, list(maps), face, bary, pixel, T4, reach, int(ao_rays), max_distance,
+               None if cage is None else np.asarray(cage, dtype=np.float64), backend)
     say("rays")
-    # texels in blocks: the per-texel temporaries stay bounded whatever the resolution
-    for s0 in range(0, t, TEXEL_BLOCK):
-        sl = slice(s0, s0 + TEXEL_BLOCK)
-        f, b = face[sl], bary[sl]
+    n_workers = cpu_share() if workers is None else max(1, int(workers))
+    shapes = {**{m: (t, 1 if m == "id" else MAP_CHANNELS[m]) for m in maps},
+              "points": (t, 3), "normals": (t, 3), "offset": (t,)}
+    if n_workers > 1 and t >= PARALLEL_TEXELS:
+        dest, used = _parallel(job, t, n_workers, shapes)
+    else:
+        dest, used = {k: np.zeros(v) for k, v in shapes.items()}, 1
+        _bake_range(job, 0, t, dest)
+    out = {m: dest[m] for m in maps}
+    P_all, n_all, offset_all = dest["points"], dest["normals"], dest["offset"]
+    hit_all = np.isfinite(offset_all)
+    info = {"texels": int(t), "hits": int(hit_all.sum()), "misses": int((~hit_all).sum()),
+            "ray_backend": backend or default_backend(), "workers": used}
+    if hit_all.any():
+        info["distance_range"] = [float(np.min(offset_all[hit_all])), float(np.max(offset_all[hit_all]))]
+    return BakeResult(R, pixel, out, hit_all, P_all, n_all, info)
+
+
+@dataclass
+class _Job:
+    """What every texel range of one bake needs (shared with forked workers as it is)."""
+
+    low: Surface
+    high: Surface
+    maps: list
+    face: np.ndarray
+    bary: np.ndarray
+    pixel: np.ndarray
+    T4: np.ndarray
+    reach: float
+    ao_rays: int
+    max_distance: float
+    cage: np.ndarray
+    backend: str
+
+
+#: the job forked workers read (set by `_parallel` just before the fork)
+_FORKED = None
+
+
+def _forked_range(bounds):
+    _bake_range(_FORKED[0], *bounds, _FORKED[1])
+
+
+def _shared_arrays(shapes):
+    """Zeroed float64 arrays in one anonymous shared mapping: forked workers write into them."""
+    import mmap
+
+    sizes = {k: int(np.prod(v)) * 8 for k, v in shapes.items()}
+    mm = mmap.mmap(-1, max(1, sum(sizes.values())))
+    out, at = {}, 0
+    for k, v in shapes.items():
+        out[k] = np.frombuffer(mm, dtype=np.float64, count=sizes[k] // 8, offset=at).reshape(v)
+        at += sizes[k]
+    return out
+
+
+def _parallel(job, t, workers, shapes):
+    """`_bake_range` over `workers` equal texel ranges in forked processes that write into
+    shared arrays (each builds its own ray scene: Embree holds the GIL, so threads would not
+    help); serial where fork is missing. Returns the arrays and the processes used."""
+    global _FORKED
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    try:
+        ctx = mp.get_context("fork")
+    except ValueError:
+        dest = {k: np.zeros(v) for k, v in shapes.items()}
+        _bake_range(job, 0, t, dest)
+        return dest, 1
+    dest = _shared_arrays(shapes)
+    cuts = np.linspace(0, t, workers + 1).astype(np.int64)
+    _FORKED = (job, dest)
+    release_memory()  # a forked worker starts with the parent's resident pages
+    ex = ProcessPoolExecutor(workers, mp_context=ctx, initializer=die_with_parent, initargs=(os.getpid(),))
+    try:
+        list(ex.map(_forked_range, [(int(a), int(b)) for a, b in zip(cuts[:-1], cuts[1:])]))
+    except BaseException:
+        procs = list(getattr(ex, "_processes", {}).values())  # no public way to kill them
+        ex.shutdown(wait=False, cancel_futures=True)
+        for p in procs:
+            p.kill()
+        for p in procs:
+            p.join(5)
+        raise
+    finally:
+        _FORKED = None
+    ex.shutdown()
+    return dest, workers
+
+
+def _bake_range(job, lo, hi, dest):
+    """Bake texels ``lo .. hi - 1`` into `dest` (name -> full-length array: the maps, LOW's
+    ``points`` and ``normals``, the hits' ``offset``, NaN for a miss), block by block."""
+    low, high, maps, T4, reach, max_distance, cage = (job.low, job.high, job.maps, job.T4, job.reach,
+                                                      job.max_distance, job.cage)
+    caster = RayCaster(high.V, high.F, job.backend)
+    ids = high.ids if high.ids is not None else np.zeros(len(high.F), dtype=np.int64)
+    out = dest
+    for s0 in range(lo, hi, TEXEL_BLOCK):
+        g = sl = slice(s0, min(s0 + TEXEL_BLOCK, hi))
+        f, b = job.face[g], job.bary[g]
         P = _interp(low.V[low.F], f, b)
         N = _interp(low.normals, f, b)
         n_unit = N / np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-300)
@@ -214,8 +318,8 @@ def bake(low, high, maps, resolution, max_distance, cage=None, ao_rays=32, ao_di
             X = Q + tt[:, None] * d
             offset = np.where(hf >= 0, np.einsum("ij,ij->i", np.nan_to_num(X - P), n_unit), np.nan)
             if not ok.all():  # where the cage touches LOW, the nearest hit either way instead
-                k = np.flatnonzero(~ok)
-                hf[k], offset[k], hb[k] = caster.nearest_both_ways(P[k], n_unit[k], max_distance)
+                touch = np.flatnonzero(~ok)
+                hf[touch], offset[touch], hb[touch] = caster.nearest_both_ways(P[touch], n_unit[touch], max_distance)
         else:
             hf, offset, hb = caster.nearest_both_ways(P, n_unit, max_distance)
         hit = hf >= 0
@@ -243,13 +347,8 @@ def bake(low, high, maps, resolution, max_distance, cage=None, ao_rays=32, ao_di
         if "displacement" in maps:
             out["displacement"][sl, 0] = np.where(hit, offset, 0.0)
         if "ao" in maps:
-            say("ambient occlusion")
-            out["ao"][sl, 0] = ambient_occlusion(caster, X, NH, int(ao_rays), reach, pixel[sl])
+            out["ao"][sl, 0] = ambient_occlusion(caster, X, NH, job.ao_rays, reach, job.pixel[g])
         if "id" in maps:
             out["id"][sl, 0] = np.where(hit, ids[hfc], -1)
-        P_all[sl], n_all[sl], hit_all[sl], offset_all[sl] = P, n_unit, hit, offset
-    info = {"texels": int(t), "hits": int(hit_all.sum()), "misses": int((~hit_all).sum()),
-            "ray_backend": caster.backend}
-    if hit_all.any():
-        info["distance_range"] = [float(np.min(offset_all[hit_all])), float(np.max(offset_all[hit_all]))]
-    return BakeResult(R, pixel, out, hit_all, P_all, n_all, info)
+        dest["points"][sl], dest["normals"][sl] = P, n_unit
+        dest["offset"][sl] = np.where(hit, offset, np.nan)
