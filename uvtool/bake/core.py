@@ -92,6 +92,11 @@ def _interp(values, face, bary):
     return np.einsum("tc,tcd->td", bary, values[face])
 
 
+def _interp_vertices(V, F, face, bary):
+    """`_interp` of per-vertex values V (n, d) through the faces F, gathering only the faces used."""
+    return np.einsum("tc,tcd->td", bary, V[F[face]])
+
+
 def _onb(n):
     """Two unit vectors completing each unit normal to a right-handed frame (Duff et al. 2017)."""
     s = np.where(n[:, 2] >= 0, 1.0, -1.0)
@@ -136,7 +141,7 @@ def ambient_occlusion(caster, points, normals, rays, distance, seed_index, block
     t1, t2 = _onb(normals)
     angle = 2 * np.pi * np.modf(np.asarray(seed_index, dtype=np.float64) * 0.6180339887498949)[0]
     c, s = np.cos(angle), np.sin(angle)
-    eps = 1e-5 * max(float(np.abs(caster.V).max()), 1.0)
+    eps = 10 * caster.offset
     open_ = np.zeros(len(points))
     step = max(1, block // rays)
     for a in range(0, len(points), step):
@@ -305,11 +310,11 @@ def _bake_range(job, lo, hi, dest):
     for s0 in range(lo, hi, TEXEL_BLOCK):
         g = sl = slice(s0, min(s0 + TEXEL_BLOCK, hi))
         f, b = job.face[g], job.bary[g]
-        P = _interp(low.V[low.F], f, b)
+        P = _interp_vertices(low.V, low.F, f, b)
         N = _interp(low.normals, f, b)
         n_unit = N / np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-300)
         if cage is not None:
-            Q = _interp(np.asarray(cage, dtype=np.float64)[low.F], f, b)
+            Q = _interp_vertices(cage, low.F, f, b)
             d = P - Q
             length = np.linalg.norm(d, axis=1)
             ok = length > 0
@@ -324,7 +329,7 @@ def _bake_range(job, lo, hi, dest):
             hf, offset, hb = caster.nearest_both_ways(P, n_unit, max_distance)
         hit = hf >= 0
         hfc = np.where(hit, hf, 0)
-        X = np.where(hit[:, None], _interp(high.V[high.F], hfc, hb), P)
+        X = np.where(hit[:, None], _interp_vertices(high.V, high.F, hfc, hb), P)
         NH = _interp(high.normals, hfc, hb)
         NH = NH / np.maximum(np.linalg.norm(NH, axis=1, keepdims=True), 1e-300)
         NH = np.where(hit[:, None], NH, n_unit)

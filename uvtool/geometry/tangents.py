@@ -106,7 +106,8 @@ def _neighbors(W, good):
 
 
 def _groups_fast(W, nb, orient, good):
-    """Group id of every corner of a healthy triangle (-1 elsewhere) when none groups with any."""
+    """Group id of every corner of a healthy triangle (-1 elsewhere) when none groups with any,
+    and each group's orientation (that of its triangles, which all share it)."""
     m = len(W)
     rows, cols = [], []
     for i in range(3):
@@ -124,7 +125,9 @@ def _groups_fast(W, nb, orient, good):
     _, label = connected_components(A, directed=False)
     label = label.reshape(m, 3)
     label[~good] = -1
-    return label, orient.copy()
+    group_orient = np.zeros(int(label.max()) + 1 if label.size else 0, dtype=bool)
+    group_orient[label[good].ravel()] = np.repeat(orient[good], 3)
+    return label, group_orient
 
 
 def _groups_reference(W, nb, orient, any_, good):
@@ -224,10 +227,6 @@ def mikktspace(P, N, T, reference_groups=False):
         label, group_orient = _groups_reference(W, nb, orient, any_ & good, good)
     else:
         label, group_orient = _groups_fast(W, nb, orient, good)
-        # one orientation per group (its triangles all share it)
-        g_or = np.zeros(label.max() + 1 if label.size and label.max() >= 0 else 0, dtype=bool)
-        g_or[label[good].ravel()] = np.repeat(orient[good], 3)
-        group_orient = g_or
 
     # each group's tangent: angle-weighted sum of the projected dP/ds of its healthy triangles
     k = len(group_orient)

@@ -48,12 +48,13 @@ def _part_ids(mesh):
     return np.asarray(labels, dtype=np.int64), "connected component"
 
 
-def _surface(path, notes, what, with_uv=False):
+def _surface(path, notes, what, with_uv=False, with_ids=False):
+    """A mesh file as a `Surface`; the part ids (and what they are) only `with_ids` (HIGH)."""
     mesh = read_mesh(path, with_uv=with_uv, asset=True)
     if with_uv and (mesh.UV is None or mesh.FUV is None):
         raise InputError("LOW has no texture coordinates (run `uvtool unwrap` first)", path)
     normals = shading_normals(mesh, notes, what)
-    ids, kind = _part_ids(mesh)
+    ids, kind = _part_ids(mesh) if with_ids else (None, None)
     return Surface(mesh.V, mesh.F, normals, mesh.UV, mesh.FUV, ids), kind
 
 
@@ -106,7 +107,7 @@ def bake_files(high, low, outdir, maps=("normal",), resolution=2048, max_distanc
     inputs = [p for p in (high, low, cage) if p]
     check_output_folder(outdir, list(names.values()), report, inputs)
     notes = []
-    H, id_kind = _surface(high, notes, "HIGH")
+    H, id_kind = _surface(high, notes, "HIGH", with_ids="id" in maps)
     L, _ = _surface(low, notes, "LOW", with_uv=True)
     C = None
     if cage is not None:

@@ -41,6 +41,9 @@ class RayCaster:
         self.V = np.asarray(V, dtype=np.float64)
         self.F = np.asarray(F, dtype=np.int64)
         self.backend = backend or default_backend()
+        #: a length far below the mesh's features and far above rounding: rays start this far
+        #: behind their point (1e-6 of the coordinates' magnitude, at least 1e-6)
+        self.offset = 1e-6 * max(float(np.abs(self.V).max()) if len(self.V) else 1.0, 1.0)
         self._impl = RAY_BACKENDS[self.backend].load()(self.V, self.F)
 
     def first_hits(self, origins, directions, tmax):
@@ -102,8 +105,7 @@ class RayCaster:
         points = np.asarray(points, dtype=np.float64)
         n = np.asarray(normals, dtype=np.float64)
         n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
-        scale = max(float(np.abs(self.V).max()), 1.0)
-        delta = 1e-6 * scale
+        delta = self.offset
         fa, ta, ba = self.first_hits(points + delta * n, -n, max_distance + delta)
         fb, tb, bb = self.first_hits(points - delta * n, n, max_distance + delta)
         sa, sb = delta - ta, tb - delta
