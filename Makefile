@@ -12,7 +12,7 @@ TESTING := $(VENV)/.testing
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 
-$(RUNTIME): $(BIN)/python pyproject.toml
+$(RUNTIME): $(BIN)/python pyproject.toml setup.py uvtool/atlas/pack/_packc.c
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e .
 	touch $(RUNTIME)

@@ -27,9 +27,10 @@ def layers():
 
 
 def modules():
-    """{dotted module name: path} of every module of the package."""
+    """{dotted module name: path} of every module of the package (a compiled module, by its C
+    source: it imports nothing of uvtool)."""
     out = {}
-    for p in sorted(PACKAGE.rglob("*.py")):
+    for p in sorted(PACKAGE.rglob("*.py")) + sorted(PACKAGE.rglob("*.c")):
         parts = list(p.relative_to(ROOT).with_suffix("").parts)
         if parts[-1] == "__init__":
             parts = parts[:-1]
@@ -44,6 +45,8 @@ def imports(name, path, known):
     is_pkg = path.name == "__init__.py"
     package = name if is_pkg else name.rpartition(".")[0]
     found = set()
+    if path.suffix == ".c":
+        return found
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.ImportFrom):
             if node.level:

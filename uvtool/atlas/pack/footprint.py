@@ -41,6 +41,7 @@ from ...errors import InputError
 from ...geometry.hull import convex_hull_2d
 from ...raster.coverage import TRIANGLE_BLOCK, sat_pixels
 from ...raster.window import window_max, window_min
+from .compiled import LOOPS
 
 #: grow of the footprint's pixel test, in pixels: absorbs the rounding of the final transform
 _EPS = 1e-6
@@ -567,6 +568,15 @@ class Charts:
             canvas |= np.cumsum(delta, out=delta) != 0
         d = -(-r // g)
         runs = {}
+        if LOOPS.enabled:  # (the same runs as the loop below)
+            cs = np.flatnonzero(sel).astype(np.int64)
+            out = LOOPS.native.footprint_runs(canvas.view(np.uint8), base[:-1].astype(np.int64), H.astype(np.int64),
+                                        W.astype(np.int64), cs, d)
+            cols, co, rws, ro = (np.frombuffer(b or b"", dtype=np.int64) for b in out)
+            cols, rws = cols.reshape(-1, 3), rws.reshape(-1, 3)
+            for q, c in enumerate(cs.tolist()):
+                runs[c] = (cols[co[q]:co[q + 1]], rws[ro[q]:ro[q + 1]])
+            return dims, runs
         for c in np.flatnonzero(sel):
             Bm = canvas[base[c]:base[c + 1]].reshape(H[c] + 2, st[c])
             if d > 0:

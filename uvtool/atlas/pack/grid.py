@@ -29,6 +29,8 @@ import math
 
 import numpy as np
 
+from .compiled import LOOPS
+
 #: column offsets are first scanned with a stride of w // _STRIDE, then refined around the best
 _STRIDE = 8
 #: the first climb of the placement search uses the runs of every _SUB-th column
@@ -373,7 +375,8 @@ def place(order, fps, R, g=1, kw=1.0, turned=None):
     Rc = R // g
     place = np.zeros((len(order), 4), dtype=np.int64)
     turned = {} if turned is None else turned
-    atlas = Atlas(Rc)
+    native = LOOPS.enabled
+    atlas = LOOPS.native.Atlas(Rc) if native else Atlas(Rc)
     dims0 = fps[0][0]
     total = float((dims0[:, 0] * dims0[:, 1]).sum())
     done = 0.0
@@ -389,23 +392,45 @@ def place(order, fps, R, g=1, kw=1.0, turned=None):
             turned[c, kw] = opts
         if not opts:
             return (R / (done / total) if done > 0 else math.inf), place
-        # coarse scan of the offsets, then every offset around the coarse winner
-        sts = [max(1, o[3] // _STRIDE) for o in opts]
-        xs = [np.arange(0, Rc - o[3] + 1, s_) for o, s_ in zip(opts, sts)]
-        y = atlas.lowest([(o[2], o[4], o[5]) for o in opts], xs)
-        best = _best(y, opts, xs)
-        if best is None:
-            return (R / (done / total) if done > 0 else math.inf), place
-        i, x, yy = best
-        if sts[i] > 1:
-            o = opts[i]
-            xr = [np.arange(max(0, x - sts[i] + 1), min(Rc - o[3], x + sts[i] - 1) + 1)]
-            _, x, yy = _best(atlas.lowest([(o[2], o[4], o[5])], xr, yy + o[5]), [o], xr)
-        k, v, ru, _, h, _ = opts[i]
-        atlas.put(ru, x, yy, h)
+        if native:
+            best = atlas.best(*_packed(opts, turned))
+            if best is None:
+                return (R / (done / total) if done > 0 else math.inf), place
+            i, x, yy = best
+            atlas.put(*_packed(opts, turned), i, x, yy)
+        else:
+            # coarse scan of the offsets, then every offset around the coarse winner
+            sts = [max(1, o[3] // _STRIDE) for o in opts]
+            xs = [np.arange(0, Rc - o[3] + 1, s_) for o, s_ in zip(opts, sts)]
+            y = atlas.lowest([(o[2], o[4], o[5]) for o in opts], xs)
+            best = _best(y, opts, xs)
+            if best is None:
+                return (R / (done / total) if done > 0 else math.inf), place
+            i, x, yy = best
+            if sts[i] > 1:
+                o = opts[i]
+                xr = [np.arange(max(0, x - sts[i] + 1), min(Rc - o[3], x + sts[i] - 1) + 1)]
+                _, x, yy = _best(atlas.lowest([(o[2], o[4], o[5])], xr, yy + o[5]), [o], xr)
+            atlas.put(opts[i][2], x, yy, opts[i][4])
+        k, v = opts[i][:2]
         place[c] = (g * x, g * yy, k, v)
         done += float(dims0[c, 0] * dims0[c, 1])
     return g * atlas.top, place
+
+
+def _packed(opts, turned):
+    """The orientations `opts` as the compiled search takes them: every orientation's runs
+    concatenated (int32 (a, 3)) and one int32 row (first run, run count, w, h, key height)
+    per orientation; kept in `turned` (which holds `opts`, so its id stays unique) once made."""
+    pk = turned.get(("packed", id(opts)))
+    if pk is not None:
+        return pk
+    rus = [o[2] for o in opts]
+    na = np.array([len(r) for r in rus])
+    meta = np.stack([np.cumsum(na) - na, na, [o[3] for o in opts], [o[4] for o in opts], [o[5] for o in opts]], 1)
+    pk = (np.ascontiguousarray(np.concatenate(rus), dtype=np.int32), np.ascontiguousarray(meta, dtype=np.int32))
+    turned["packed", id(opts)] = pk
+    return pk
 
 
 def _orientations(c, fps, Rc, g, kw):
