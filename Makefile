@@ -12,7 +12,7 @@ TESTING := $(VENV)/.testing
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 
-$(RUNTIME): $(BIN)/python pyproject.toml setup.py uvtool/atlas/pack/_packc.c
+$(RUNTIME): $(BIN)/python pyproject.toml setup.py uvtool/atlas/pack/_packc.c uvtool/raster/_fillc.c
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e .
 	touch $(RUNTIME)

@@ -201,3 +201,26 @@ def test_compiled_loops_refuse_malformed_input():
     with pytest.raises(ValueError):
         native.footprint_runs(np.zeros(50, np.uint8), np.array([0], np.int64), np.array([3], np.int64),
                               np.array([3], np.int64), np.array([1], np.int64), 1)
+
+
+@needs_native
+@pytest.mark.parametrize("kw", [1.0, 0.5, 0.0])
+def test_orientations_equal_the_numpy_orientations(kw):
+    """Every distinct quarter turn that fits, its runs, box and key height (half-even rounding
+    as Python's round), in the same order, over two footprint variants and a square too
+    small for some turns."""
+    ch = Charts(_charts(5, 40))
+    fps = [ch.footprints(12.0, 2, 0, None, 1), ch.footprints(12.0, 2, 0, np.arange(0, 40, 3), 1)]
+    Rc = int(np.median(fps[0][0].max(1)))  # some charts fit one way only, some not at all
+    for c in range(ch.n):
+        want = grid._orientations(c, fps, Rc, 1, kw)
+        got = grid._native_orientations(c, fps, Rc, 1, kw)
+        if not want:
+            assert got is None
+            continue
+        ru, meta, kv = got
+        meta = meta.reshape(-1, 5)
+        assert kv == [[o[0], o[1]] for o in want]
+        for (k, v, r, w, h, kh), m in zip(want, meta):
+            assert (m[2], m[3], m[4]) == (w, h, kh)
+            assert np.array_equal(ru.reshape(-1, 3)[m[0]:m[0] + m[1]], r)

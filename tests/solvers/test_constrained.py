@@ -101,3 +101,43 @@ def test_fixed_solver_from_hermitian_half_triplets(backend):
     h = FixedSolver.from_triplets(n, r, c, w, known, half=True, backend=backend)
     assert np.abs(a - h.solve(vals)).max() < 1e-10 * np.abs(a).max()
     assert np.abs(h.Q_uk.toarray() - H[h.unknown][:, known].toarray()).max() < 1e-12
+
+
+@pytest.mark.parametrize("half", [False, True])
+@pytest.mark.parametrize("complex_", [False, True])
+def test_tiny_systems_factored_dense_equal_the_sparse_solve(monkeypatch, half, complex_):
+    """At most `DENSE_MAX` unknowns: the dense Cholesky path (from the matrix or from full or
+    half triplets, real or Hermitian) gives the sparse backend's solution; a backend asked
+    for keeps the sparse path; a matrix that is not positive definite is refused."""
+    import uvtool.solvers.cholesky as C
+    from uvtool.errors import ProcessingError
+    from uvtool.operators.cotangent import cotangent_triplets
+    from uvtool.param.conformal import conformal_energy_matrix, conformal_triplets
+
+    V, F = synthetic.bumpy_disk(rings=3)
+    n = len(V)
+    assert n - 3 <= C.DENSE_MAX
+    known = np.array([0, 4, n - 1])
+    if complex_:
+        Q = conformal_energy_matrix(V, F)
+        r, c, w = conformal_triplets(V, F)  # (half triplets)
+        vals = np.array([0.5 + 1j, -1.0, 2j])
+        if not half:  # the full set: each off-diagonal pair both ways
+            off = r != c
+            r, c, w = np.r_[r, c[off]], np.r_[c, r[off]], np.r_[w, np.conj(w[off])]
+    else:
+        Q = cotangent_stiffness(V, F)
+        r, c, w = cotangent_triplets(V, F, half=half)
+        vals = np.random.default_rng(1).standard_normal((3, 2))
+    want = FixedSolver(Q, known, backend=QDLDL).solve(vals)
+    assert FixedSolver(Q, known, backend=QDLDL).factor.backend.startswith("qdldl")
+    for s in (FixedSolver(Q, known), FixedSolver.from_triplets(n, r, c, w, known, half=half)):
+        assert s.factor.backend == "dense"
+        assert np.abs(s.solve(vals) - want).max() < 1e-10 * np.abs(want).max()
+    monkeypatch.setenv("UVTOOL_SPD_BACKEND", "qdldl")
+    assert FixedSolver(Q, known).factor.backend.startswith("qdldl")
+    monkeypatch.delenv("UVTOOL_SPD_BACKEND")
+    with pytest.raises(ProcessingError):
+        FixedSolver(-Q, known)
+    with pytest.raises(ProcessingError):
+        C.DenseSPD(np.array([[1.0, np.nan], [np.nan, 1.0]]))

@@ -24,7 +24,8 @@ import numpy as np
 
 from .spans import CHUNK as _CHUNK
 from .spans import ROWS
-from .spans import line_range, span_pixels, strip_range
+from .fill import fill_labels, fill_set
+from .spans import line_range, span_pixels, span_runs, strip_range
 from .window import square_blocks
 
 
@@ -60,7 +61,7 @@ def _box(lo, hi, s_lo, k_lo, s_hi, R):
     return a[:, 0], b[:, 0], a[:, 1], b[:, 1]
 
 
-def sat_pixels(X, resolution, eps=0.0, chunk=_CHUNK):
+def sat_pixels(X, resolution, eps=0.0, chunk=_CHUNK, as_runs=False):
     """Pixels whose closed square, grown by `eps`, meets each closed triangle (all in pixel units).
 
     Row by row (`uvtool.raster.spans`): on row ``j`` the triangle's section with the strip
@@ -81,20 +82,23 @@ def sat_pixels(X, resolution, eps=0.0, chunk=_CHUNK):
         Grow every square by this many pixels on each side (0: exact test).
     chunk : int
         About how many pixels each chunk holds.
+    as_runs : bool
+        Yield runs of pixels instead (`uvtool.raster.spans.span_runs`).
 
     Yields
     ------
     t : (n,) int64 triangle id of each covered pixel
     i, j : (n,) int64 column and row of the pixel (each ``(t, i, j)`` once over all chunks)
+    or, with `as_runs`, ``t, j, a, b``: the pixels ``(a..b, j)`` of triangle ``t``
     """
     R = np.iinfo(np.int64).max // 4 if resolution is None else int(resolution)
     X = np.asarray(X, dtype=np.float64).reshape(-1, 3, 2)
     for b in range(0, len(X), TRIANGLE_BLOCK):
-        for t, i, j in _sat_block(X[b:b + TRIANGLE_BLOCK], R, float(eps), chunk):
-            yield t + b, i, j
+        for t, *rest in _sat_block(X[b:b + TRIANGLE_BLOCK], R, float(eps), chunk, as_runs):
+            yield (t + b, *rest)
 
 
-def _sat_block(X, R, eps, chunk):
+def _sat_block(X, R, eps, chunk, as_runs=False):
     """`sat_pixels` of one block of triangles."""
     # the two square axes: pixel i meets [lo, hi] iff i <= hi and i + 1 >= lo
     i0, i1, j0, j1 = _box(_min3(X), _max3(X), -eps, -1, eps, R)
@@ -124,7 +128,8 @@ def _sat_block(X, R, eps, chunk):
     def section(S, j):
         return strip_range(S, j - eps, j + 1.0 + eps)
 
-    yield from span_pixels(X, i0, i1, j0, j1, section, (-1.0 - eps, eps), test, chunk, _rows(chunk))
+    yield from (span_runs if as_runs else span_pixels)(X, i0, i1, j0, j1, section, (-1.0 - eps, eps), test, chunk,
+                                                       _rows(chunk))
 
 
 def _rows(chunk):
@@ -172,10 +177,10 @@ def conservative_pixels(P, F, resolution, return_faces=False):
     array([0])
     """
     R = int(resolution)
-    return _pixels_out(pixel_chunks(P, F, R), R, return_faces)
+    return _pixels_out(pixel_chunks(P, F, R, as_runs=not return_faces), R, return_faces)
 
 
-def pixel_chunks(P, F, resolution, rule="conservative", chunk=_CHUNK):
+def pixel_chunks(P, F, resolution, rule="conservative", chunk=_CHUNK, as_runs=False):
     """The (face, pixel) pairs of `conservative_pixels` or `center_coverage`, chunk by chunk.
 
     For folding the pairs into per-pixel images without holding them all (a fan of
@@ -189,6 +194,9 @@ def pixel_chunks(P, F, resolution, rule="conservative", chunk=_CHUNK):
     rule : {"conservative", "center"}
     chunk : int
         About how many pairs each chunk holds.
+    as_runs : bool
+        Yield runs of pixels instead: ``faces, starts, lengths``, the flat pixels
+        ``start .. start + length - 1`` of a face (one row each; length 0 for none).
 
     Yields
     ------
@@ -198,7 +206,12 @@ def pixel_chunks(P, F, resolution, rule="conservative", chunk=_CHUNK):
     """
     R = int(resolution)
     X = _corners(P, F, R)
-    chunks = sat_pixels(X, R, chunk=chunk) if rule == "conservative" else _center_pixels(X, R, chunk)
+    chunks = sat_pixels(X, R, chunk=chunk, as_runs=as_runs) if rule == "conservative" else \
+        _center_pixels(X, R, chunk, as_runs)
+    if as_runs:
+        for t, j, a, b in chunks:
+            yield t, j * R + a, np.maximum(b - a + 1, 0)
+        return
     for t, i, j in chunks:
         yield t, j * R + i
 
@@ -215,10 +228,10 @@ def _pixels_out(chunks, R, return_faces):
 
 
 def _bitmap(chunks, R):
-    """(R * R,) bool: the pixels of (face, pixel) chunks (a bitmap is faster than sorting)."""
+    """(R * R,) bool: the pixels of (face, start, length) run chunks (a bitmap is faster than sorting)."""
     hit = np.zeros(R * R, dtype=bool)
-    for _, p in chunks:
-        hit[p] = True
+    for _, start, length in chunks:
+        fill_set(hit, start, length)
     return hit
 
 
@@ -244,10 +257,10 @@ def center_coverage(P, F, resolution, return_faces=False):
         Only with `return_faces`.
     """
     R = int(resolution)
-    return _pixels_out(pixel_chunks(P, F, R, "center"), R, return_faces)
+    return _pixels_out(pixel_chunks(P, F, R, "center", as_runs=not return_faces), R, return_faces)
 
 
-def _center_pixels(X, R, chunk=_CHUNK):
+def _center_pixels(X, R, chunk=_CHUNK, as_runs=False):
     """Chunks (t, i, j) of the pixels of an R x R grid whose centre is in triangle t of X (m, 3, 2).
 
     Row by row: the triangle meets the centre line ``y = j + 0.5`` on ``[xmin, xmax]``, which
@@ -256,11 +269,11 @@ def _center_pixels(X, R, chunk=_CHUNK):
     """
     X = np.asarray(X, dtype=np.float64).reshape(-1, 3, 2)
     for b in range(0, len(X), TRIANGLE_BLOCK):
-        for t, i, j in _center_block(X[b:b + TRIANGLE_BLOCK], R, chunk):
-            yield t + b, i, j
+        for t, *rest in _center_block(X[b:b + TRIANGLE_BLOCK], R, chunk, as_runs):
+            yield (t + b, *rest)
 
 
-def _center_block(X, R, chunk):
+def _center_block(X, R, chunk, as_runs=False):
     """`_center_pixels` of one block of triangles."""
     # centres c = i + 0.5 inside [lo, hi]
     i0, i1, j0, j1 = _box(_min3(X), _max3(X), -0.5, 0, -0.5, R)
@@ -288,7 +301,8 @@ def _center_block(X, R, chunk):
     def section(S, j):
         return line_range(S, j + 0.5)
 
-    yield from span_pixels(X, i0, i1, j0, j1, section, (-0.5, -0.5), test, chunk, _rows(chunk))
+    yield from (span_runs if as_runs else span_pixels)(X, i0, i1, j0, j1, section, (-0.5, -0.5), test, chunk,
+                                                       _rows(chunk))
 
 
 def atlas_pixel_report(UV, FUV, chart, resolution, padding):
@@ -334,25 +348,22 @@ def atlas_pixel_report(UV, FUV, chart, resolution, padding):
     # the two label images are the report's largest arrays (2 x 8 MB at 2048 instead of 2 x 16)
     lab = chart.astype(np.int16 if len(chart) == 0 or int(chart.max()) < np.iinfo(np.int16).max else np.int32)
     # one label image: -1 no chart, c the one chart c, `multi` two or more (the report's
-    # largest array: 8 MB at 2048 in int16); the (pixel, face) pairs are folded in chunk by
+    # largest array: 8 MB at 2048 in int16); the faces' runs of pixels are filled in chunk by
     # chunk, never held (a fan of slivers has many per pixel)
     several = bool(len(lab)) and bool((lab != lab[0]).any())
     multi = np.iinfo(lab.dtype).max
     if several and int(lab.max()) >= multi:
         lab = chart.astype(np.int32)
         multi = np.iinfo(np.int32).max
-    L = np.full(R * R, -1, dtype=lab.dtype if several else np.int8)
-    for t, pix in pixel_chunks(UV, FUV, R, chunk=REPORT_CHUNK):
-        if not several:
-            L[pix] = 0
-            continue
-        # written as they come (any writer wins), then the pixels of two charts made `multi`:
-        # another chart there before this chunk, or a write of this chunk that another
-        # chart's overwrote (no sort of the pairs)
-        c = lab[t]
-        old = L[pix]
-        L[pix] = c
-        L[pix[((old >= 0) & (old != c)) | (L[pix] != c)]] = multi
+    if several:
+        L = np.full(R * R, -1, dtype=lab.dtype)
+        for t, start, length in pixel_chunks(UV, FUV, R, chunk=REPORT_CHUNK, as_runs=True):
+            fill_labels(L, start, length, lab[t], multi)
+    else:  # one chart: a coverage bitmap, then -1 none, 0 the chart
+        cover = np.zeros(R * R, dtype=np.uint8)
+        for t, start, length in pixel_chunks(UV, FUV, R, chunk=REPORT_CHUNK, as_runs=True):
+            fill_set(cover, start, length)
+        L = cover.view(np.int8) - 1
     L = L.reshape(R, R)
     overlapping = 0
     if several:
@@ -373,7 +384,8 @@ def atlas_pixel_report(UV, FUV, chart, resolution, padding):
     used[FUV.ravel()] = True
     Q = np.asarray(UV, dtype=np.float64)[used]
     oob = int(np.count_nonzero(((Q < -1e-9) | (Q > 1 + 1e-9)).any(axis=1)))
-    util = np.count_nonzero(_bitmap(pixel_chunks(UV, FUV, R, "center", chunk=REPORT_CHUNK), R)) / float(R * R)
+    util = np.count_nonzero(_bitmap(pixel_chunks(UV, FUV, R, "center", chunk=REPORT_CHUNK, as_runs=True), R)) / \
+        float(R * R)
     return {
         "overlapping_pixels": overlapping,
         "utilization": util,

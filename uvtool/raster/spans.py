@@ -214,6 +214,27 @@ def span_pixels(X, i0, i1, j0, j1, section, shift, test, chunk=CHUNK, rows=ROWS)
     t, i, j : (k,) int64
         Triangle, column and row of covered pixels (each triple once over all chunks).
     """
+    for t, j, a, b in span_runs(X, i0, i1, j0, j1, section, shift, test, chunk, rows):
+        for r, i in runs(a, b, chunk):
+            yield t[r], i, j[r]
+
+
+def span_runs(X, i0, i1, j0, j1, section, shift, test, chunk=CHUNK, rows=ROWS):
+    """`span_pixels` as runs: per triangle row, its sure columns and its tie columns that pass.
+
+    Parameters
+    ----------
+    X, i0, i1, j0, j1, section, shift, test, chunk, rows
+        As `span_pixels`.
+
+    Yields
+    ------
+    t, j : (n,) int64
+        Triangle and row of each run.
+    a, b : (n,) int64
+        Its columns ``a..b`` (inclusive; empty when ``b < a``). The runs of one triangle
+        row are disjoint; together they are `span_pixels`' pixels.
+    """
     # only the triangles with a pixel in their box (most faces of a large mesh at a small
     # size have none)
     keep = np.flatnonzero((i1 >= i0) & (j1 >= j0))
@@ -248,12 +269,11 @@ def span_pixels(X, i0, i1, j0, j1, section, shift, test, chunk=CHUNK, rows=ROWS)
         s1 = np.where(none_sure | empty, c1, s1).astype(np.int64)
         c0 = c0.astype(np.int64)
         c1 = c1.astype(np.int64)
-        for r, i in runs(s0, s1, chunk):
-            yield t[r], i, j[r]
+        yield t, j, s0, s1
         # the ties: [c0, s0 - 1] and [s1 + 1, c1], disjoint from the sure run
         for lo, hi in ((c0, s0 - 1), (s1 + 1, c1)):
             for r, i in runs(lo, hi, chunk):
                 tr, jr = t[r], j[r]
                 ok = test(tr, i, jr)
                 if ok.any():
-                    yield tr[ok], i[ok], jr[ok]
+                    yield tr[ok], jr[ok], i[ok], i[ok]

@@ -4,8 +4,9 @@ The maximum of every centred window of ``size`` values along an axis, outside va
 ``cval``, by the van Herk / Gil-Werman scheme: the array is cut into blocks of ``size``; within
 each block a running maximum from the left and one from the right; a window then spans at
 most two blocks and its maximum is the right-running maximum at its start and the
-left-running one at its end. Three passes, whatever ``size``; short windows take ``size - 1``
-shifted passes instead (`DIRECT`). The same values as
+left-running one at its end. Three passes, whatever ``size``; short windows take
+``log2(size) + 1`` shifted passes instead (`DIRECT`: spans of 1, 2, 4, .. values doubled, a
+window the union of two overlapping spans). The same values as
 ``scipy.ndimage.maximum_filter1d(A, size, axis, mode="constant", cval=cval)`` (tested
 against it), without importing ``scipy.ndimage`` (0.15 s and its memory in every process).
 A square window is two passes, one per axis, over blocks of rows (`BLOCK_ROWS`).
@@ -13,9 +14,8 @@ A square window is two passes, one per axis, over blocks of rows (`BLOCK_ROWS`).
 
 import numpy as np
 
-#: windows up to this size are taken as ``size - 1`` shifted passes (the padding tests: 5 to
-#: 17 values; a 2048 x 2048 square of 9 in 0.12-0.14 s, scipy.ndimage 0.17 s), longer ones by
-#: the block scheme
+#: windows up to this size are taken by doubling, ``log2(size) + 1`` shifted passes (the
+#: padding tests: 5 to 17 values), longer ones by the block scheme
 DIRECT = 32
 
 
@@ -85,18 +85,32 @@ def _window(A, size, axis, cval, op):
         raise ValueError(f"window size must be odd and positive, not {size}")
     if size == 1 or A.size == 0:
         return A.copy()
+    axis = axis % A.ndim
+    n, r = A.shape[axis], size // 2
+
+    def along(a, b):  # the index of a slice a:b along the window axis
+        return (slice(None),) * axis + (slice(a, b),)
+
+    if size <= DIRECT:
+        # doubling (a sparse table): M[i] = op over P[i:i + w] for w = 1, 2, 4, .. up to the
+        # largest power of two <= size; a window of `size` is two such overlapping spans.
+        # log2(size) + 1 passes over the array in place along its own axis (no transposed copy)
+        shape = list(A.shape)
+        shape[axis] = n + 2 * r
+        M = np.full(shape, cval, dtype=A.dtype)
+        M[along(r, r + n)] = A
+        w = 1
+        while 2 * w <= size:
+            L = M.shape[axis]
+            M = op(M[along(0, L - w)], M[along(w, L)])
+            w *= 2
+        return op(M[along(0, n)], M[along(size - w, size - w + n)])
     # the window axis first: the running maxima then combine whole contiguous rows at a time
     X = np.moveaxis(A, axis, 0)
-    n, r = X.shape[0], size // 2
     # padded: r outside values before, then enough after for whole blocks
     total = -(-(n + 2 * r) // size) * size
     P = np.full((total,) + X.shape[1:], cval, dtype=A.dtype)
     P[r:r + n] = X
-    if size <= DIRECT:  # a few shifted passes over contiguous rows beat the block scheme
-        out = P[:n].copy()
-        for k in range(1, size):
-            op(out, P[k:k + n], out=out)
-        return np.moveaxis(out, 0, axis)
     B = P.reshape((total // size, size) + X.shape[1:])
     left = op.accumulate(B, axis=1).reshape(P.shape)  # running from each block's start
     right = op.accumulate(B[:, ::-1], axis=1)[:, ::-1].reshape(P.shape)  # to each block's end

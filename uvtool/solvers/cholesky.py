@@ -10,7 +10,55 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import ProcessingError
-from .backends import make_backend
+from .backends import NOT_SPD, make_backend
+
+#: systems of at most this many unknowns are factored dense (`DenseSPD`) by `FixedSolver`:
+#: the charts of low-poly assets, a few to a few tens of vertices each, where assembling and
+#: slicing sparse matrices and setting up a sparse factorization cost milliseconds for
+#: microseconds of arithmetic
+DENSE_MAX = 48
+
+
+class DenseSPD:
+    """Dense Cholesky factorization (LAPACK through numpy) of a small SPD (HPD) matrix.
+
+    The factor's inverse is kept, so a solve is two small matrix products. For the tiny
+    systems of `DENSE_MAX` unknowns at most.
+
+    Parameters
+    ----------
+    A : (n, n) ndarray, float64 or complex128
+        Symmetric (Hermitian) positive definite; read whole.
+
+    Raises
+    ------
+    ProcessingError
+        Not (numerically) positive definite, or non-finite entries.
+    """
+
+    backend = "dense"
+
+    def __init__(self, A):
+        A = np.asarray(A)
+        if not np.all(np.isfinite(A)):
+            raise ProcessingError("system matrix has non-finite entries (degenerate geometry?)")
+        self.n = len(A)
+        self.dtype = np.complex128 if np.iscomplexobj(A) else np.float64
+        try:
+            L = np.linalg.cholesky(A.astype(self.dtype))
+            self._Linv = np.linalg.inv(L)
+        except np.linalg.LinAlgError:
+            raise ProcessingError(NOT_SPD) from None
+        if not np.all(np.isfinite(self._Linv)):
+            raise ProcessingError(NOT_SPD)
+        self._LinvH = self._Linv.conj().T
+
+    def solve(self, b):
+        """Solve A x = b for b of shape (n,) or (n, k)."""
+        b = np.asarray(b)
+        if np.iscomplexobj(b) and self.dtype == np.float64:
+            return self.solve(b.real) + 1j * self.solve(b.imag)
+        return self._LinvH @ (self._Linv @ b.astype(self.dtype, copy=False))
 
 
 class SPDSolver:

@@ -7,10 +7,20 @@ Minimize ``E(x) = 1/2 x^T Q x + x^T c`` subject to constraints, with
   (`soft_constraint_system`).
 """
 
+import os
+
 import numpy as np
 import scipy.sparse as sp
 
-from .cholesky import LUSolver, SPDSolver
+from .backends import ENV
+from .cholesky import DENSE_MAX, DenseSPD, LUSolver, SPDSolver
+
+
+def _dense(n, backend):
+    """Whether a system of n unknowns is factored dense: small, and no backend asked for (by
+    the call or by ``UVTOOL_SPD_BACKEND``, which tests and benchmarks use to pick one)."""
+    return n <= DENSE_MAX and backend is None and os.environ.get(ENV, "").strip().lower() in ("", "auto",
+                                                                                            "permissive")
 
 
 class FixedSolver:
@@ -36,13 +46,17 @@ class FixedSolver:
     """
 
     def __init__(self, Q, known, spd=True, columns=1, backend=None):
-        Q = sp.csr_matrix(Q)
         n = Q.shape[0]
         self.n = n
         self.known = np.asarray(known, dtype=np.int64)
         mask = np.ones(n, dtype=bool)
         mask[self.known] = False
         self.unknown = np.flatnonzero(mask)
+        if spd and _dense(len(self.unknown), backend):  # (a tiny system: dense blocks, no sparse set-up)
+            Qd = Q.toarray() if sp.issparse(Q) else np.asarray(Q)
+            self._dense_blocks(Qd)
+            return
+        Q = sp.csr_matrix(Q)
         Qu = Q[self.unknown]
         self.Q_uu = Qu[:, self.unknown]
         self.Q_uk = Qu[:, self.known]
@@ -79,6 +93,16 @@ class FixedSolver:
         free[self.known] = False
         self.unknown = np.flatnonzero(free)
         nu, nk = len(self.unknown), len(self.known)
+        if _dense(nu, backend):  # (a tiny system: the dense matrix straight from the triplets)
+            vals = np.asarray(vals)
+            T = np.zeros((n, n), dtype=np.result_type(vals.dtype, np.float64))
+            np.add.at(T, (np.asarray(rows), np.asarray(cols)), vals)
+            if half:  # each off-diagonal triplet stands for its mirrored entry too
+                d = T.diagonal().copy()
+                T = T + T.conj().T
+                T[np.diag_indices(n)] = d
+            self._dense_blocks(T)
+            return self
         # local index of each unknown among the free ones (>= 0) or the known ones (< 0: -1 - index)
         local = np.empty(n, dtype=np.int64)
         local[self.unknown] = np.arange(nu)
@@ -101,6 +125,12 @@ class FixedSolver:
         self.Q_uk = sp.csr_matrix((uk_vals, (kr, kc)), shape=(nu, nk))
         self.factor = SPDSolver.from_triplets(nu, ur, uc, uu_vals, columns=columns, backend=backend) if nu else None
         return self
+
+    def _dense_blocks(self, Q):
+        """The free and free-known blocks of the dense Q (n, n), the free one factored."""
+        self.Q_uu = Q[np.ix_(self.unknown, self.unknown)]
+        self.Q_uk = Q[np.ix_(self.unknown, self.known)]
+        self.factor = DenseSPD(self.Q_uu) if len(self.unknown) else None
 
     def solve(self, values, c=None):
         """Minimizer with ``x[known] = values``; values (k,) or (k, d), c like x or None."""

@@ -211,6 +211,12 @@ static int search(const Atlas *a, const int32_t *ru, const int32_t *meta, int n,
             m++;
         }
     }
+    /* only the candidates whose bound can still reach the skyline's key, best bound first */
+    size_t keep = 0;
+    for (size_t i = 0; i < m; i++)
+        if (cs[i].kb <= bound)
+            cs[keep++] = cs[i];
+    m = keep;
     qsort(cs, m, sizeof(Cand), cand_cmp);
     int found = 0;
     for (size_t i = 0; i < m; i++) {
@@ -326,14 +332,18 @@ done:
     return res;
 }
 
-/* The first-fit entries of column base (flat offset) from its free stretches, bottom up. */
-static void refit(Atlas *a, int c)
+/* The first-fit entries of column c from row lo on (the tables changed from lo up): an entry
+ * below lo points at a stretch that, with every stretch under it, is unchanged; the others are
+ * found again by hopping up the free stretches from lo. */
+static void refit(Atlas *a, int c, long lo)
 {
     const int R = a->R, K = a->K;
     const size_t base = (size_t)c * (R + 1);
     int32_t *ff = a->ffit + (size_t)c * K;
     int done = -1;
-    long j = a->nfree[base];
+    while (done + 1 < K && ff[done + 1] < lo)
+        done++;
+    long j = a->nfree[base + lo];
     while (j < R && done < K - 1) {
         long e = a->nocc[base + j];
         int k = a->lg[e - j];
@@ -347,29 +357,11 @@ static void refit(Atlas *a, int c)
         ff[q] = R;
 }
 
-static PyObject *Atlas_put(Atlas *a, PyObject *args)
+/* Occupy the na runs rr (sorted by column) at offset (x, y), footprint height h. */
+static void put_runs(Atlas *a, const int32_t *rr, int na, int x, long y, int h)
 {
-    PyObject *ruo, *metao;
-    int o, x;
-    long y;
-    if (!PyArg_ParseTuple(args, "OOiil", &ruo, &metao, &o, &x, &y))
-        return NULL;
-    Py_buffer rb, mb;
-    if (get_buffers(ruo, metao, &rb, &mb) < 0)
-        return NULL;
-    const int32_t *ru = rb.buf, *meta = mb.buf;
-    const int n = (int)(mb.len / 20), R = a->R;
+    const int R = a->R;
     const size_t L = (size_t)R + 1;
-    if (o < 0 || o >= n || check_options(a, ru, rb.len / 12, meta + 5 * o, 1) < 0 || x < 0 ||
-        x + meta[5 * o + 2] > R || y < 0 || y + meta[5 * o + 3] > R) {
-        PyBuffer_Release(&rb);
-        PyBuffer_Release(&mb);
-        PyErr_SetString(PyExc_ValueError, "Atlas.put: footprint outside the grid");
-        return NULL;
-    }
-    const int32_t *rr = ru + 3 * (size_t)meta[5 * o];
-    const int na = meta[5 * o + 1];
-    Py_BEGIN_ALLOW_THREADS
     for (int r0 = 0; r0 < na;) {
         int r1 = r0;
         while (r1 < na && rr[3 * r1] == rr[3 * r0])
@@ -388,7 +380,8 @@ static PyObject *Atlas_put(Atlas *a, PyObject *args)
                 hi = j1;
         }
         /* suffix minima from the top new row down; below the lowest one, stop where nothing changes */
-        for (long j = hi; j >= 0; j--) {
+        long j = hi;
+        for (; j >= 0; j--) {
             const int occ = no[j] == j;
             const int32_t vo = occ ? (int32_t)j : no[j + 1], vf = occ ? nf[j + 1] : (int32_t)j;
             if (j < lo && vo == no[j] && vf == nf[j])
@@ -398,15 +391,61 @@ static PyObject *Atlas_put(Atlas *a, PyObject *args)
         }
         if (hi + 1 > a->sky[c])
             a->sky[c] = (int32_t)(hi + 1);
-        refit(a, c);
+        refit(a, c, j + 1);
         r0 = r1;
     }
-    Py_END_ALLOW_THREADS
-    if (y + meta[5 * o + 3] > a->top)
-        a->top = y + meta[5 * o + 3];
+    if (y + h > a->top)
+        a->top = y + h;
+}
+
+static PyObject *Atlas_put(Atlas *a, PyObject *args)
+{
+    PyObject *ruo, *metao;
+    int o, x;
+    long y;
+    if (!PyArg_ParseTuple(args, "OOiil", &ruo, &metao, &o, &x, &y))
+        return NULL;
+    Py_buffer rb, mb;
+    if (get_buffers(ruo, metao, &rb, &mb) < 0)
+        return NULL;
+    const int32_t *ru = rb.buf, *meta = mb.buf;
+    const int n = (int)(mb.len / 20), R = a->R;
+    if (o < 0 || o >= n || check_options(a, ru, rb.len / 12, meta + 5 * o, 1) < 0 || x < 0 ||
+        x + meta[5 * o + 2] > R || y < 0 || y + meta[5 * o + 3] > R) {
+        PyBuffer_Release(&rb);
+        PyBuffer_Release(&mb);
+        PyErr_SetString(PyExc_ValueError, "Atlas.put: footprint outside the grid");
+        return NULL;
+    }
+    put_runs(a, ru + 3 * (size_t)meta[5 * o], meta[5 * o + 1], x, y, meta[5 * o + 3]);
     PyBuffer_Release(&rb);
     PyBuffer_Release(&mb);
     Py_RETURN_NONE;
+}
+
+/* The winner of `best` and, when there is one, its footprint occupied (one call per chart). */
+static PyObject *Atlas_place(Atlas *a, PyObject *args)
+{
+    PyObject *res = Atlas_best(a, args);
+    if (res == NULL || res == Py_None)
+        return res;
+    PyObject *ruo = PyTuple_GET_ITEM(args, 0), *metao = PyTuple_GET_ITEM(args, 1);
+    int o, x;
+    long y;
+    if (!PyArg_ParseTuple(res, "iil", &o, &x, &y)) {
+        Py_DECREF(res);
+        return NULL;
+    }
+    Py_buffer rb, mb;
+    if (get_buffers(ruo, metao, &rb, &mb) < 0) {
+        Py_DECREF(res);
+        return NULL;
+    }
+    const int32_t *meta = mb.buf;
+    put_runs(a, (const int32_t *)rb.buf + 3 * (size_t)meta[5 * o], meta[5 * o + 1], x, y, meta[5 * o + 3]);
+    PyBuffer_Release(&rb);
+    PyBuffer_Release(&mb);
+    return res;
 }
 
 static PyObject *Atlas_get_top(Atlas *a, void *closure)
@@ -419,6 +458,8 @@ static PyMethodDef Atlas_methods[] = {
     {"best", (PyCFunction)Atlas_best, METH_VARARGS,
      "best(runs, options) -> (orientation, x, y) of the lowest key, or None when nothing fits"},
     {"put", (PyCFunction)Atlas_put, METH_VARARGS, "put(runs, options, orientation, x, y): occupy a footprint"},
+    {"place", (PyCFunction)Atlas_place, METH_VARARGS,
+     "place(runs, options) -> best(runs, options), whose footprint is then occupied (None: nothing fits)"},
     {NULL, NULL, 0, NULL},
 };
 
@@ -447,6 +488,21 @@ typedef struct {
     size_t n, cap;
 } Vec;
 
+static int vec_reserve(Vec *b, size_t more)
+{
+    if (b->n + more <= b->cap)
+        return 0;
+    size_t cap = b->cap ? b->cap : 3 * 1024;
+    while (cap < b->n + more)
+        cap *= 2;
+    int64_t *v = realloc(b->v, sizeof(int64_t) * cap);
+    if (!v)
+        return -1;
+    b->v = v;
+    b->cap = cap;
+    return 0;
+}
+
 static int vec_push3(Vec *b, int64_t a, int64_t c, int64_t d)
 {
     if (b->n + 3 > b->cap) {
@@ -463,25 +519,29 @@ static int vec_push3(Vec *b, int64_t a, int64_t c, int64_t d)
     return 0;
 }
 
-/* Or of each value's neighbours within d along rows of `n` values at `step` apart, from src
- * into dst (both with `count` such rows at `pitch` apart): nearest set value before and after. */
-static void dilate_lines(const uint8_t *src, uint8_t *dst, long count, long pitch, long n, long step, long d)
+/* The h x w block B dilated by d (a (2d + 1)^2 square, within the block) into out, by rows:
+ * tmp's row j is the or of B's rows j - d .. j + d, out's value i the or of tmp's i - d .. i + d. */
+static void dilate_block(const uint8_t *B, uint8_t *tmp, uint8_t *out, long h, long w, long d)
 {
-    for (long l = 0; l < count; l++) {
-        const uint8_t *a = src + l * pitch;
-        uint8_t *b = dst + l * pitch;
-        long last = -(d + 1) - 1;
-        for (long k = 0; k < n; k++) { /* set within d before (or at) k */
-            if (a[k * step])
-                last = k;
-            b[k * step] = k - last <= d;
+    for (long j = 0; j < h; j++) {
+        uint8_t *t = tmp + j * w;
+        const long a = j - d > 0 ? j - d : 0, b = j + d < h - 1 ? j + d : h - 1;
+        memcpy(t, B + a * w, w);
+        for (long q = a + 1; q <= b; q++) {
+            const uint8_t *src = B + q * w;
+            for (long i = 0; i < w; i++)
+                t[i] |= src[i];
         }
-        long next = n + d + 1;
-        for (long k = n - 1; k >= 0; k--) { /* set within d after k */
-            if (a[k * step])
-                next = k;
-            if (next - k <= d)
-                b[k * step] = 1;
+    }
+    for (long j = 0; j < h; j++) {
+        const uint8_t *t = tmp + j * w;
+        uint8_t *o = out + j * w;
+        memcpy(o, t, w);
+        for (long k = 1; k <= d && k < w; k++) {
+            for (long i = k; i < w; i++)
+                o[i] |= t[i - k];
+            for (long i = 0; i + k < w; i++)
+                o[i] |= t[i + k];
         }
     }
 }
@@ -507,6 +567,8 @@ static PyObject *footprint_runs(PyObject *self, PyObject *args)
     Vec C = {0}, Rw = {0};
     int64_t *coff = NULL, *roff = NULL;
     uint8_t *img = NULL, *tmp = NULL;
+    size_t *colpos = NULL, ccap = 0;
+    long *colstart = NULL;
     for (; got < 5; got++)
         if (PyObject_GetBuffer(objs[got], bufs[got], PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0)
             goto done;
@@ -543,26 +605,54 @@ static PyObject *footprint_runs(PyObject *self, PyObject *args)
                 goto nomem;
         }
         const uint8_t *B = canvas + base[c];
-        if (d > 0) { /* vertical then horizontal, over the whole block; then clipped */
-            dilate_lines(B, tmp, w, 1, h, w, d);
-            dilate_lines(tmp, img, h, w, w, 1, d);
+        if (d > 0) { /* over the whole block; then clipped */
+            dilate_block(B, tmp, img, h, w, d);
             memset(img, 0, w);
             memset(img + (h - 1) * w, 0, w);
             for (long j = 0; j < h; j++)
                 img[j * w + w - 1] = 0;
         } else
             memcpy(img, B, area);
-        for (long i = 0; i < w - 1; i++) /* vertical runs */
-            for (long j = 1; j < h - 1; j++) {
-                if (!img[j * w + i])
+        /* vertical runs, by column then row, from two scans of the rows: the runs starting in
+         * each column counted, then written at their column's place (rows 0 and h - 1 are empty) */
+        if ((size_t)w > ccap) {
+            free(colpos);
+            free(colstart);
+            ccap = (size_t)w;
+            colpos = malloc(sizeof(size_t) * ccap);
+            colstart = malloc(sizeof(long) * ccap);
+            if (!colpos || !colstart)
+                goto nomem;
+        }
+        memset(colpos, 0, sizeof(size_t) * w);
+        size_t nrun = 0;
+        for (long j = 1; j < h - 1; j++) {
+            const uint8_t *row = img + j * w, *below = row - w;
+            for (long i = 0; i < w - 1; i++)
+                if (row[i] && !below[i])
+                    colpos[i]++, nrun++;
+        }
+        if (vec_reserve(&C, 3 * nrun) < 0)
+            goto nomem;
+        for (long i = 0, acc = 0; i < w; i++) { /* counts to first places */
+            const size_t n = colpos[i];
+            colpos[i] = C.n / 3 + acc;
+            acc += (long)n;
+        }
+        for (long j = 1; j < h - 1; j++) {
+            const uint8_t *row = img + j * w, *below = row - w, *above = row + w;
+            for (long i = 0; i < w - 1; i++) {
+                if (!row[i])
                     continue;
-                long e = j;
-                while (img[(e + 1) * w + i])
-                    e++;
-                if (vec_push3(&C, i, j - 1, e - 1) < 0)
-                    goto nomem;
-                j = e;
+                if (!below[i])
+                    colstart[i] = j;
+                if (!above[i]) {
+                    int64_t *o = C.v + 3 * colpos[i]++;
+                    o[0] = i, o[1] = colstart[i] - 1, o[2] = j - 1;
+                }
             }
+        }
+        C.n += 3 * nrun;
         for (long j = 1; j < h - 1; j++) /* horizontal runs */
             for (long i = 0; i < w - 1; i++) {
                 if (!img[j * w + i])
@@ -591,10 +681,151 @@ done:
     free(roff);
     free(img);
     free(tmp);
+    free(colpos);
+    free(colstart);
+    return res;
+}
+
+/* ---- orientations (uvtool.atlas.pack.grid._orientations) ---- */
+
+typedef struct {
+    int32_t *v;
+    size_t n, cap;
+} Vec32;
+
+static int vec32_reserve(Vec32 *b, size_t more)
+{
+    if (b->n + more <= b->cap)
+        return 0;
+    size_t cap = b->cap ? b->cap : 1024;
+    while (cap < b->n + more)
+        cap *= 2;
+    int32_t *v = realloc(b->v, sizeof(int32_t) * cap);
+    if (!v)
+        return -1;
+    b->v = v;
+    b->cap = cap;
+    return 0;
+}
+
+/* orientations(variants, R, kw) -> (runs, options, turns) as int32 bytes: for each variant
+ * (v, cols, rows, W, H) (int64 vertical and horizontal runs of a W x H cell footprint) and
+ * each quarter turn k (grid.turned_runs), the turned vertical runs when the turn fits the
+ * R x R square and its cells differ from every earlier option's (grid._orientations); options
+ * rows (first run, run count, w, h, key height: grid.key_height), turns rows (k, v). */
+static PyObject *orientations(PyObject *self, PyObject *args)
+{
+    PyObject *vars;
+    int R;
+    double kw;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "Oid", &vars, &R, &kw))
+        return NULL;
+    PyObject *seq = PySequence_Fast(vars, "orientations: variants must be a sequence");
+    if (!seq)
+        return NULL;
+    Vec32 RU = {0}, ME = {0}, KV = {0};
+    int32_t *tmp = NULL;
+    size_t tcap = 0;
+    PyObject *res = NULL;
+    const Py_ssize_t nv = PySequence_Fast_GET_SIZE(seq);
+    for (Py_ssize_t q = 0; q < nv; q++) {
+        int v, W, H;
+        PyObject *co, *ro;
+        if (!PyArg_ParseTuple(PySequence_Fast_GET_ITEM(seq, q), "iOOii", &v, &co, &ro, &W, &H))
+            goto done;
+        Py_buffer cb, rb;
+        if (PyObject_GetBuffer(co, &cb, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0)
+            goto done;
+        if (PyObject_GetBuffer(ro, &rb, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+            PyBuffer_Release(&cb);
+            goto done;
+        }
+        int bad = cb.itemsize != 8 || rb.itemsize != 8 || cb.len % 24 || rb.len % 24;
+        const int64_t *cols = cb.buf, *rows = rb.buf;
+        const size_t na = cb.len / 24, nb = rb.len / 24, big = na > nb ? na : nb;
+        if (!bad && big * 3 > tcap) {
+            free(tmp);
+            tcap = big * 3;
+            tmp = malloc(sizeof(int32_t) * tcap);
+            bad = tmp ? 0 : 2;
+        }
+        for (int k = 0; k < 4 && !bad; k++) {
+            const size_t n = k % 2 ? nb : na;
+            const int w = k % 2 ? H : W, h = k % 2 ? W : H;
+            if (w > R || h > R || n == 0)
+                continue;
+            for (size_t t = 0; t < n; t++) {
+                int32_t *o = tmp + 3 * t;
+                if (k == 0) {
+                    const int64_t *c = cols + 3 * t;
+                    o[0] = (int32_t)c[0], o[1] = (int32_t)c[1], o[2] = (int32_t)c[2];
+                } else if (k == 1) { /* rows reversed: (H - 1 - j, i0, i1) */
+                    const int64_t *r = rows + 3 * (n - 1 - t);
+                    o[0] = (int32_t)(H - 1 - r[0]), o[1] = (int32_t)r[1], o[2] = (int32_t)r[2];
+                } else if (k == 2) { /* columns reversed: (W - 1 - i, H - 1 - j1, H - 1 - j0) */
+                    const int64_t *c = cols + 3 * (n - 1 - t);
+                    o[0] = (int32_t)(W - 1 - c[0]), o[1] = (int32_t)(H - 1 - c[2]), o[2] = (int32_t)(H - 1 - c[1]);
+                } else { /* rows in order: (j, W - 1 - i1, W - 1 - i0) */
+                    const int64_t *r = rows + 3 * t;
+                    o[0] = (int32_t)r[0], o[1] = (int32_t)(W - 1 - r[2]), o[2] = (int32_t)(W - 1 - r[1]);
+                }
+            }
+            int dup = 0; /* a turn whose cells equal an earlier option's never wins: not searched */
+            for (size_t e = 0; e < ME.n && !dup; e += 5)
+                dup = ME.v[e + 1] == (int32_t)n && ME.v[e + 2] == w && ME.v[e + 3] == h &&
+                      !memcmp(RU.v + 3 * (size_t)ME.v[e], tmp, sizeof(int32_t) * 3 * n);
+            if (dup)
+                continue;
+            /* key height: kw times the mean row of the cells plus (1 - kw) times the top, rounded
+             * half to even as Python's round (kw is 0, 1/2 or 1: every product exact) */
+            int64_t num = 0, den = 0;
+            for (size_t t = 0; t < n; t++) {
+                const int64_t ln = (int64_t)tmp[3 * t + 2] - tmp[3 * t + 1] + 1;
+                num += ((int64_t)tmp[3 * t + 1] + tmp[3 * t + 2]) * ln;
+                den += ln;
+            }
+            const double com = (double)num / (2.0 * (double)den);
+            const long kh = (long)nearbyint(kw * com + (1.0 - kw) * h);
+            if (vec32_reserve(&RU, 3 * n) < 0 || vec32_reserve(&ME, 5) < 0 || vec32_reserve(&KV, 2) < 0) {
+                bad = 2;
+                break;
+            }
+            ME.v[ME.n++] = (int32_t)(RU.n / 3);
+            ME.v[ME.n++] = (int32_t)n;
+            ME.v[ME.n++] = w;
+            ME.v[ME.n++] = h;
+            ME.v[ME.n++] = (int32_t)kh;
+            memcpy(RU.v + RU.n, tmp, sizeof(int32_t) * 3 * n);
+            RU.n += 3 * n;
+            KV.v[KV.n++] = k;
+            KV.v[KV.n++] = v;
+        }
+        PyBuffer_Release(&cb);
+        PyBuffer_Release(&rb);
+        if (bad == 1) {
+            PyErr_SetString(PyExc_ValueError, "orientations: runs must be int64 (a, 3)");
+            goto done;
+        }
+        if (bad == 2) {
+            PyErr_NoMemory();
+            goto done;
+        }
+    }
+    res = Py_BuildValue("y#y#y#", RU.v ? (char *)RU.v : "", (Py_ssize_t)(RU.n * 4), ME.v ? (char *)ME.v : "",
+                        (Py_ssize_t)(ME.n * 4), KV.v ? (char *)KV.v : "", (Py_ssize_t)(KV.n * 4));
+done:
+    Py_DECREF(seq);
+    free(RU.v);
+    free(ME.v);
+    free(KV.v);
+    free(tmp);
     return res;
 }
 
 static PyMethodDef module_methods[] = {
+    {"orientations", orientations, METH_VARARGS,
+     "orientations(variants, R, kw) -> (runs, options, turns): every distinct quarter turn that fits, as int32 bytes"},
     {"footprint_runs", footprint_runs, METH_VARARGS,
      "footprint_runs(canvas, base, H, W, which, d) -> (cols, col_offsets, rows, row_offsets) as int64 bytes"},
     {NULL, NULL, 0, NULL},

@@ -40,6 +40,7 @@ import numpy as np
 from ...errors import InputError
 from ...geometry.hull import convex_hull_2d
 from ...raster.coverage import TRIANGLE_BLOCK, sat_pixels
+from ...raster.fill import fill_set
 from ...raster.window import window_max, window_min
 from .compiled import LOOPS
 
@@ -538,9 +539,9 @@ class Charts:
         canvas = np.zeros(int(base[-1]), dtype=bool)
         blocks, A, B, seg_chart = self._pieces(q, sel)
         for X, owner in blocks:
-            for t, i, j in sat_pixels(X, None, eps=_EPS, chunk=_CHUNK):
+            for t, j, a, b in sat_pixels(X, None, eps=_EPS, chunk=_CHUNK, as_runs=True):
                 c = owner[t]
-                canvas[base[c] + (j + 1) * st[c] + i] = True
+                fill_set(canvas, base[c] + (j + 1) * st[c] + a, np.maximum(b - a + 1, 0))
         # winding number at cell centres, by the signed crossings of the centre rows: each
         # row of a block sums to zero (closed chains), so one cumulative sum serves all blocks
         lo, hi = np.minimum(A[:, 1], B[:, 1]), np.maximum(A[:, 1], B[:, 1])

@@ -381,23 +381,24 @@ def place(order, fps, R, g=1, kw=1.0, turned=None):
     total = float((dims0[:, 0] * dims0[:, 1]).sum())
     done = 0.0
     for c in order:
-        opts = turned.get((c, kw))
+        key = (c, kw, native)
+        opts = turned.get(key)
         if opts is None:
             # charts of equal footprints (a low-poly model's repeated quads and triangles) share
             # their orientations
             same = tuple((int(d[c, 0]), int(d[c, 1]), ru[c][0].tobytes()) if c in ru else None for d, ru in fps)
-            opts = turned.get((same, kw))
+            opts = turned.get((same, kw, native))
             if opts is None:
-                opts = turned[same, kw] = _orientations(c, fps, Rc, g, kw)
-            turned[c, kw] = opts
+                opts = turned[same, kw, native] = (_native_orientations if native else _orientations)(c, fps, Rc, g, kw)
+            turned[key] = opts
         if not opts:
             return (R / (done / total) if done > 0 else math.inf), place
         if native:
-            best = atlas.best(*_packed(opts, turned))
+            best = atlas.place(opts[0], opts[1])  # (the winner, occupied)
             if best is None:
                 return (R / (done / total) if done > 0 else math.inf), place
             i, x, yy = best
-            atlas.put(*_packed(opts, turned), i, x, yy)
+            k, v = opts[2][i]
         else:
             # coarse scan of the offsets, then every offset around the coarse winner
             sts = [max(1, o[3] // _STRIDE) for o in opts]
@@ -411,26 +412,27 @@ def place(order, fps, R, g=1, kw=1.0, turned=None):
                 o = opts[i]
                 xr = [np.arange(max(0, x - sts[i] + 1), min(Rc - o[3], x + sts[i] - 1) + 1)]
                 _, x, yy = _best(atlas.lowest([(o[2], o[4], o[5])], xr, yy + o[5]), [o], xr)
-            atlas.put(opts[i][2], x, yy, opts[i][4])
-        k, v = opts[i][:2]
+            k, v, ru, _, h, _ = opts[i]
+            atlas.put(ru, x, yy, h)
         place[c] = (g * x, g * yy, k, v)
         done += float(dims0[c, 0] * dims0[c, 1])
     return g * atlas.top, place
 
 
-def _packed(opts, turned):
-    """The orientations `opts` as the compiled search takes them: every orientation's runs
-    concatenated (int32 (a, 3)) and one int32 row (first run, run count, w, h, key height)
-    per orientation; kept in `turned` (which holds `opts`, so its id stays unique) once made."""
-    pk = turned.get(("packed", id(opts)))
-    if pk is not None:
-        return pk
-    rus = [o[2] for o in opts]
-    na = np.array([len(r) for r in rus])
-    meta = np.stack([np.cumsum(na) - na, na, [o[3] for o in opts], [o[4] for o in opts], [o[5] for o in opts]], 1)
-    pk = (np.ascontiguousarray(np.concatenate(rus), dtype=np.int32), np.ascontiguousarray(meta, dtype=np.int32))
-    turned["packed", id(opts)] = pk
-    return pk
+def _native_orientations(c, fps, Rc, g, kw):
+    """`_orientations` by the compiled loop: (runs, options, turns) as `_packc.Atlas.place`
+    takes them (int32 runs (a, 3), options (n, 5) rows (first run, run count, w, h, key
+    height), turns (n, 2) rows (k, v)); None when no orientation fits."""
+    variants = []
+    for v, (dims, runs) in enumerate(fps):
+        if c in runs:
+            cols, rows = runs[c]
+            variants.append((v, cols, rows, int(dims[c, 0]) // g, int(dims[c, 1]) // g))
+    ru, meta, kv = LOOPS.native.orientations(variants, Rc, float(kw))
+    if not meta:
+        return None
+    return (np.frombuffer(ru, np.int32), np.frombuffer(meta, np.int32),
+            np.frombuffer(kv, np.int32).reshape(-1, 2).tolist())
 
 
 def _orientations(c, fps, Rc, g, kw):
