@@ -20,10 +20,11 @@ footprint
     ``2r >= padding`` pixels apart).
 grid
     Placement on an occupancy grid (at most `uvtool.atlas.pack.search.GRID_MAX_CHARTS`
-    charts; tighter, slower), by an exact best-first search over orientations and offsets.
+    charts), by an exact best-first search over orientations and offsets (compiled:
+    `uvtool.atlas.pack.compiled`).
 skyline
-    Placement by drops onto a skyline (more charts, up to
-    `uvtool.atlas.pack.search.ROWS_MIN_CHARTS`), chart by chart.
+    Placement by drops onto a skyline, chart by chart (`strategy="skyline"`: looser and, with
+    the compiled grid search, slower than the grid).
 rows
     Placement of whole rows of footprints onto a skyline (very many charts: soups), vectorized
     over the charts, with a scale search of few trials.

@@ -4,7 +4,7 @@ All charts share one uniform scale ``s`` (texels per 3D unit). `pack_charts` (ch
 list) and `pack_chart_arrays` (charts concatenated, for very many) prepare the charts
 (`uvtool.atlas.pack.footprint.Charts`), pick the placement strategy by the chart count
 (`GRID_MAX_CHARTS`: `uvtool.atlas.pack.grid` up to it, `uvtool.atlas.pack.rows` from
-`ROWS_MIN_CHARTS` on, `uvtool.atlas.pack.skyline` between) and search the scale; the
+`ROWS_MIN_CHARTS` on; `uvtool.atlas.pack.skyline` when asked for) and search the scale; the
 placements found become one rotation and translation per chart (`_finish`). More charts
 than ``(2r + 1)^2``-pixel footprints can hold are refused before any trial (`_too_many`).
 
@@ -38,9 +38,10 @@ from ...errors import InputError, ProcessingError, TexelDensityError
 from . import grid, rows, skyline
 from .footprint import TURN_AREA, Charts, chart_arrays
 
-#: the grid strategy packs at most this many charts; more go to the skyline, which fills less
-#: but takes about linear time in the number of charts (benchmarks/pack.py, docs/benchmarks.md)
-GRID_MAX_CHARTS = 300
+#: the grid strategy packs at most this many charts (all below the row strategy's): with its
+#: compiled search it is 2-3x faster than the skyline from 400 to 990 charts and fills 5-7% more
+#: of the atlas (docs/benchmarks.md, session 15); the skyline stays for `strategy="skyline"`
+GRID_MAX_CHARTS = 999
 #: from this many charts on, the row strategy (`uvtool.atlas.pack.rows`): vectorized work per
 #: scale trial and a model-driven scale search of few trials (`_search_rows`), for soups and
 #: meshes of very many parts
