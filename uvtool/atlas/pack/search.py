@@ -53,8 +53,10 @@ _SEARCH = {"grid": (0.70, 8, 1.01), "skyline": (0.8, 12, 1.003), "rows": (1.1, 3
 #: REFINE_TRIALS scales on the fine cells, up to REFINE_MAX while they cost about
 #: REFINE_WORK chart placements (a fine trial: one per chart, and one per REFINE_CELLS cells
 #: of footprint rasterized), until a fit and a failure are within REFINE_TOL (a scale 1%
-#: short is 2% of utilization)
-COARSE_CELLS, REFINE_TRIALS, REFINE_MAX, REFINE_WORK, REFINE_TOL = 256, 2, 6, 200, 1.002
+#: short is 2% of utilization). With the compiled grid search a fine trial of a small asset
+#: costs a few milliseconds: up to 10 trials to 0.05% (was 6 to 0.2%) raise 9 of the 30 shared
+#: assets' utilization and lower none, for 23 ms more packing on average (session 15)
+COARSE_CELLS, REFINE_TRIALS, REFINE_MAX, REFINE_WORK, REFINE_TOL = 256, 2, 10, 200, 1.0005
 #: (fewer fine trials for large footprints, REFINE_CELLS 25000: 21 of the 30 shared assets at
 #: xatlas's utilization or above and 1.69x its whole-process time; 200000: 25 of 30, 1.82x)
 REFINE_CELLS = 200000
