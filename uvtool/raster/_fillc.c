@@ -22,6 +22,31 @@ static int runs_ok(Py_buffer *sb, Py_buffer *lb, Py_ssize_t n)
     return 1;
 }
 
+/* The image (writable) and the starts and lengths of a call; 0 on success, -1 with the error
+ * set and nothing held. */
+static int get_image_runs(PyObject *io, PyObject *so, PyObject *lo, Py_buffer *ib, Py_buffer *sb, Py_buffer *lb)
+{
+    if (PyObject_GetBuffer(io, ib, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE | PyBUF_FORMAT) < 0)
+        return -1;
+    if (PyObject_GetBuffer(so, sb, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+        PyBuffer_Release(ib);
+        return -1;
+    }
+    if (PyObject_GetBuffer(lo, lb, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+        PyBuffer_Release(sb);
+        PyBuffer_Release(ib);
+        return -1;
+    }
+    return 0;
+}
+
+static void release3(Py_buffer *a, Py_buffer *b, Py_buffer *c)
+{
+    PyBuffer_Release(a);
+    PyBuffer_Release(b);
+    PyBuffer_Release(c);
+}
+
 /* fill_set(image, starts, lengths): image[s:s + l] = 1 for each run (a bool or uint8 image). */
 static PyObject *fill_set(PyObject *self, PyObject *args)
 {
@@ -30,31 +55,20 @@ static PyObject *fill_set(PyObject *self, PyObject *args)
     if (!PyArg_ParseTuple(args, "OOO", &io, &so, &lo))
         return NULL;
     Py_buffer ib, sb, lb;
-    if (PyObject_GetBuffer(io, &ib, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE | PyBUF_FORMAT) < 0)
+    if (get_image_runs(io, so, lo, &ib, &sb, &lb) < 0)
         return NULL;
     PyObject *res = NULL;
-    if (PyObject_GetBuffer(so, &sb, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0)
-        goto out_i;
-    if (PyObject_GetBuffer(lo, &lb, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0)
-        goto out_s;
-    if (ib.itemsize != 1) {
+    if (ib.itemsize != 1)
         PyErr_SetString(PyExc_ValueError, "fill_set: the image must be bool or uint8");
-        goto out_l;
+    else if (runs_ok(&sb, &lb, ib.len)) {
+        uint8_t *img = ib.buf;
+        const int64_t *s = sb.buf, *l = lb.buf;
+        for (Py_ssize_t k = 0; k < sb.len / 8; k++)
+            memset(img + s[k], 1, (size_t)l[k]);
+        Py_INCREF(Py_None);
+        res = Py_None;
     }
-    if (!runs_ok(&sb, &lb, ib.len))
-        goto out_l;
-    uint8_t *img = ib.buf;
-    const int64_t *s = sb.buf, *l = lb.buf;
-    for (Py_ssize_t k = 0; k < sb.len / 8; k++)
-        memset(img + s[k], 1, (size_t)l[k]);
-    Py_INCREF(Py_None);
-    res = Py_None;
-out_l:
-    PyBuffer_Release(&lb);
-out_s:
-    PyBuffer_Release(&sb);
-out_i:
-    PyBuffer_Release(&ib);
+    release3(&ib, &sb, &lb);
     return res;
 }
 
@@ -81,36 +95,26 @@ static PyObject *fill_labels(PyObject *self, PyObject *args)
     if (!PyArg_ParseTuple(args, "OOOOl", &io, &so, &lo, &vo, &multi))
         return NULL;
     Py_buffer ib, sb, lb, vb;
-    if (PyObject_GetBuffer(io, &ib, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE | PyBUF_FORMAT) < 0)
+    if (get_image_runs(io, so, lo, &ib, &sb, &lb) < 0)
         return NULL;
     PyObject *res = NULL;
-    if (PyObject_GetBuffer(so, &sb, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0)
-        goto out_i;
-    if (PyObject_GetBuffer(lo, &lb, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0)
-        goto out_s;
-    if (PyObject_GetBuffer(vo, &vb, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0)
-        goto out_l;
-    if ((ib.itemsize != 2 && ib.itemsize != 4) || vb.itemsize != ib.itemsize || vb.len / vb.itemsize != sb.len / 8) {
-        PyErr_SetString(PyExc_ValueError, "fill_labels: int16 or int32 image and one label per run of its type");
-        goto out_v;
+    if (PyObject_GetBuffer(vo, &vb, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+        release3(&ib, &sb, &lb);
+        return NULL;
     }
-    if (!runs_ok(&sb, &lb, ib.len / ib.itemsize))
-        goto out_v;
-    const int64_t *s = sb.buf, *l = lb.buf;
-    if (ib.itemsize == 2)
-        FILL_LABELS(int16_t);
-    else
-        FILL_LABELS(int32_t);
-    Py_INCREF(Py_None);
-    res = Py_None;
-out_v:
+    if ((ib.itemsize != 2 && ib.itemsize != 4) || vb.itemsize != ib.itemsize || vb.len / vb.itemsize != sb.len / 8)
+        PyErr_SetString(PyExc_ValueError, "fill_labels: int16 or int32 image and one label per run of its type");
+    else if (runs_ok(&sb, &lb, ib.len / ib.itemsize)) {
+        const int64_t *s = sb.buf, *l = lb.buf;
+        if (ib.itemsize == 2)
+            FILL_LABELS(int16_t);
+        else
+            FILL_LABELS(int32_t);
+        Py_INCREF(Py_None);
+        res = Py_None;
+    }
     PyBuffer_Release(&vb);
-out_l:
-    PyBuffer_Release(&lb);
-out_s:
-    PyBuffer_Release(&sb);
-out_i:
-    PyBuffer_Release(&ib);
+    release3(&ib, &sb, &lb);
     return res;
 }
 

@@ -8,28 +8,13 @@ same images, several times slower: `tests/raster/test_fill.py` compares the two;
 ``UVTOOL_NO_COMPILED=1`` in the environment runs them).
 """
 
-import os
-
 import numpy as np
 
+from ..compiled import Loops
 from .spans import runs as _expand
 
-try:
-    from . import _fillc
-except ImportError:  # built without a C compiler
-    _fillc = None
-
-
-class _Loops:
-    """Which fill loops run."""
-
-    #: the extension module, or None
-    native = _fillc
-    #: use it (True when it was built; tests switch it off to compare)
-    enabled = _fillc is not None and not os.environ.get("UVTOOL_NO_COMPILED")
-
-
-LOOPS = _Loops()
+#: the compiled fills (`uvtool.compiled.Loops`; tests switch them off to compare)
+LOOPS = Loops("uvtool.raster._fillc")
 
 
 def fill_set(image, start, length):
