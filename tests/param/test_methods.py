@@ -109,3 +109,20 @@ def test_projection_of_a_tilted_planar_disk_is_a_rigid_motion_counter_clockwise(
                        np.linalg.norm(V[E[:, 0]] - V[E[:, 1]], axis=1), atol=1e-12)
     from uvtool.geometry.measures import signed_doublearea_2d
     assert (signed_doublearea_2d(UV, F) > 0).all()
+
+
+def test_arap_of_a_small_chart_dense_equals_sparse(monkeypatch):
+    """A chart of at most `DENSE_MAX` + 1 vertices runs ARAP on dense matrices: the same map
+    as the sparse path (to rounding), the same iterations."""
+    import uvtool.param.arap as A
+
+    V, F = synthetic.bumpy_disk(rings=3)
+    assert len(V) <= A.DENSE_MAX + 1
+    out = []
+    for dense_max in (A.DENSE_MAX, -10):
+        monkeypatch.setattr(A, "DENSE_MAX", dense_max)
+        info = {}
+        out.append((A.arap(V, F, info=info), info["iterations"]))
+    (a, ia), (b, ib) = out
+    assert ia == ib and ia > 1
+    assert np.abs(a - b).max() < 1e-9 * np.abs(b).max()

@@ -6,6 +6,7 @@ import scipy.sparse as sp
 from ..geometry import assemble_scalar_stiffness, local_gradients
 from ..geometry.jacobian import triplets_to_csr
 from ..solvers import FixedSolver
+from ..solvers.cholesky import DENSE_MAX
 from .lscm import lscm
 
 
@@ -34,7 +35,13 @@ def arap(V, F, iterations=100, tol=1e-6, init=None, info=None):
     n = len(V)
     G, A = local_gradients(V, F)
     UV = lscm(V, F) if init is None else np.array(init, dtype=np.float64)
-    S = triplets_to_csr(*assemble_scalar_stiffness(G, A, F, n), (n, n))
+    tiny = n <= DENSE_MAX + 1  # (a small chart's matrices dense: sparse set-up would cost more than the solves)
+    r, c, w = assemble_scalar_stiffness(G, A, F, n)
+    if tiny:
+        S = np.zeros((n, n))
+        np.add.at(S, (r, c), w)
+    else:
+        S = triplets_to_csr(r, c, w, (n, n))
     pin = np.array([F[0, 0]])
     area = float(A.sum())
     solver = FixedSolver(S, pin)
@@ -43,9 +50,15 @@ def arap(V, F, iterations=100, tol=1e-6, init=None, info=None):
     m = len(F)
     rows = np.tile(np.arange(m), 3)
     cols = F.T.ravel()
-    D = sp.csr_matrix((np.concatenate([G[:, :, 0].T.ravel(), G[:, :, 1].T.ravel()]),
-                       (np.concatenate([rows, rows + m]), np.concatenate([cols, cols]))), shape=(2 * m, n))
-    DT = D.T.tocsr()
+    dv = np.concatenate([G[:, :, 0].T.ravel(), G[:, :, 1].T.ravel()])
+    dr, dc = np.concatenate([rows, rows + m]), np.concatenate([cols, cols])
+    if tiny:
+        D = np.zeros((2 * m, n))
+        np.add.at(D, (dr, dc), dv)
+        DT = D.T.copy()
+    else:
+        D = sp.csr_matrix((dv, (dr, dc)), shape=(2 * m, n))
+        DT = D.T.tocsr()
     energies = []
     for _ in range(iterations):
         J = D @ UV
