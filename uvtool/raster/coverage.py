@@ -360,10 +360,7 @@ def atlas_pixel_report(UV, FUV, chart, resolution, padding):
         for t, start, length in pixel_chunks(UV, FUV, R, chunk=REPORT_CHUNK, as_runs=True):
             fill_labels(L, start, length, lab[t], multi)
     else:  # one chart: a coverage bitmap, then -1 none, 0 the chart
-        cover = np.zeros(R * R, dtype=np.uint8)
-        for t, start, length in pixel_chunks(UV, FUV, R, chunk=REPORT_CHUNK, as_runs=True):
-            fill_set(cover, start, length)
-        L = cover.view(np.int8) - 1
+        L = _bitmap(pixel_chunks(UV, FUV, R, chunk=REPORT_CHUNK, as_runs=True), R).view(np.int8) - 1
     L = L.reshape(R, R)
     overlapping = 0
     if several:

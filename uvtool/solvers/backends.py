@@ -388,6 +388,12 @@ SMALL_SYSTEM = (QDLDL, SuperLU)
 ENV = "UVTOOL_SPD_BACKEND"
 
 
+def named_in_environment():
+    """Whether `ENV` names one backend (not unset, ``auto`` or ``permissive``): tests and
+    benchmarks then get that backend for every system, the small ones too."""
+    return os.environ.get(ENV, "").strip().lower() not in ("", "auto", "permissive")
+
+
 def choose_backend(complex_=False, columns=1, backend=None, n=None):
     """The backend class for a system: `backend` if given (a `CholeskyBackend` subclass), else
     the `UVTOOL_SPD_BACKEND` environment variable (a name of `BACKENDS`, or ``permissive``:
@@ -403,7 +409,7 @@ def choose_backend(complex_=False, columns=1, backend=None, n=None):
         return backend
     order = COMPLEX if complex_ else MULTI_COLUMN if columns > 1 else SINGLE_COLUMN
     env = os.environ.get(ENV, "").strip().lower()
-    if n is not None and n <= SMALL and env in ("", "auto", "permissive"):
+    if n is not None and n <= SMALL and not named_in_environment():
         order = SMALL_SYSTEM + tuple(cls for cls in order if cls not in SMALL_SYSTEM)
     if env and env != "auto":
         if env == "permissive":

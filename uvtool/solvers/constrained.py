@@ -7,20 +7,17 @@ Minimize ``E(x) = 1/2 x^T Q x + x^T c`` subject to constraints, with
   (`soft_constraint_system`).
 """
 
-import os
-
 import numpy as np
 import scipy.sparse as sp
 
-from .backends import ENV
+from .backends import named_in_environment
 from .cholesky import DENSE_MAX, DenseSPD, LUSolver, SPDSolver
 
 
 def _dense(n, backend):
     """Whether a system of n unknowns is factored dense: small, and no backend asked for (by
     the call or by ``UVTOOL_SPD_BACKEND``, which tests and benchmarks use to pick one)."""
-    return n <= DENSE_MAX and backend is None and os.environ.get(ENV, "").strip().lower() in ("", "auto",
-                                                                                            "permissive")
+    return n <= DENSE_MAX and backend is None and not named_in_environment()
 
 
 class FixedSolver:

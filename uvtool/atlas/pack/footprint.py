@@ -571,8 +571,8 @@ class Charts:
         runs = {}
         if LOOPS.enabled:  # (the same runs as the loop below)
             cs = np.flatnonzero(sel).astype(np.int64)
-            out = LOOPS.native.footprint_runs(canvas.view(np.uint8), base[:-1].astype(np.int64), H.astype(np.int64),
-                                        W.astype(np.int64), cs, d)
+            out = LOOPS.native.footprint_runs(canvas.view(np.uint8), base[:-1].astype(np.int64),
+                                              H.astype(np.int64), W.astype(np.int64), cs, d)
             cols, co, rws, ro = (np.frombuffer(b or b"", dtype=np.int64) for b in out)
             cols, rws = cols.reshape(-1, 3), rws.reshape(-1, 3)
             for q, c in enumerate(cs.tolist()):

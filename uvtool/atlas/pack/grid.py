@@ -1,8 +1,8 @@
 """The occupancy-grid placement strategy, with its exact best-first candidate search.
 
 Used for at most `uvtool.atlas.pack.search.GRID_MAX_CHARTS` charts (tighter than the
-skyline; the search runs compiled, `uvtool.atlas.pack.compiled`). The atlas is a grid of cells of ``g x g`` pixels (``g = CELL`` from
-resolution 1024 on, else 1); each chart comes as its dilated footprint
+skyline; the search runs compiled, `uvtool.atlas.pack.compiled`). The atlas is a grid of
+cells of ``g x g`` pixels (``g = CELL`` from resolution 1024 on, else 1); each chart comes as its dilated footprint
 (`uvtool.atlas.pack.footprint.Charts.footprints`): vertical cell runs ``(a, 3)`` int64
 rows ``(i, j0, j1)``, horizontal ones ``(b, 3)`` rows ``(j, i0, i1)``. Integer (cell)
 offsets keep every footprint exact: disjoint cells mean disjoint pixels.
