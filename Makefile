@@ -15,6 +15,7 @@ $(BIN)/python:
 $(RUNTIME): $(BIN)/python pyproject.toml setup.py uvtool/atlas/pack/_packc.c uvtool/raster/_fillc.c
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e .
+	$(BIN)/python -m compileall -q uvtool  # as an installed package has them (PYTHONDONTWRITEBYTECODE may be set)
 	touch $(RUNTIME)
 
 $(TESTING): $(RUNTIME)

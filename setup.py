@@ -6,9 +6,15 @@ loops beside them (same results, several times slower: docs/benchmarks.md). Ever
 is in pyproject.toml.
 """
 
+import sys
+
 from setuptools import Extension, setup
 
+# float64 expressions evaluated as written: no fused multiply-adds (GCC contracts them by
+# default on ARM), so that the compiled loops decide exactly as the numpy ones
+FLAGS = [] if sys.platform == "win32" else ["-ffp-contract=off"]
+
 setup(ext_modules=[
-    Extension("uvtool.atlas.pack._packc", ["uvtool/atlas/pack/_packc.c"], optional=True),
-    Extension("uvtool.raster._fillc", ["uvtool/raster/_fillc.c"], optional=True),
+    Extension("uvtool.atlas.pack._packc", ["uvtool/atlas/pack/_packc.c"], optional=True, extra_compile_args=FLAGS),
+    Extension("uvtool.raster._fillc", ["uvtool/raster/_fillc.c"], optional=True, extra_compile_args=FLAGS),
 ])

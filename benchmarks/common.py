@@ -73,8 +73,28 @@ def load_average():
         return "n/a"
 
 
+def compile_bytecode():
+    """Write uvtool's ``.pyc`` files, as ``pip install`` does for an installed package.
+
+    A process started without them compiles every uvtool module it imports from source
+    (about 0.1 s of a ``uvtool unwrap`` run on 55 modules): so where the environment sets
+    ``PYTHONDONTWRITEBYTECODE`` (this sandbox does) or the checkout is fresh, whole-process
+    timings would measure the compiler, not uvtool. Returns a line for the header.
+    """
+    import compileall
+
+    ok = compileall.compile_dir(str(ROOT / "uvtool"), quiet=1)
+    state = "compiled" if ok else "NOT all compiled"
+    dont = " (PYTHONDONTWRITEBYTECODE set: written here)" if os.environ.get("PYTHONDONTWRITEBYTECODE") else ""
+    return f"- uvtool bytecode: {state}{dont}"
+
+
+#: every benchmark that imports this module times processes that load uvtool from bytecode
+BYTECODE = compile_bytecode()
+
+
 def machine_header(extra_modules=()):
-    """Markdown lines describing the machine, the date and the library versions."""
+    """Markdown lines describing the machine, the date, the library versions and `BYTECODE`."""
     import numpy
     import scipy
 
@@ -86,6 +106,7 @@ def machine_header(extra_modules=()):
         f"- machine: {os.cpu_count()} logical CPUs (nproc), {cpu_model()}, {platform.system()} {platform.release()}",
         f"- versions: {', '.join(versions)}",
         f"- load average at start (1/5/15 min): {load_average()}",
+        BYTECODE,
     ]
 
 

@@ -226,3 +226,78 @@ def test_orientations_equal_the_numpy_orientations(kw):
         for (k, v, r, w, h, kh), m in zip(want, meta):
             assert (m[2], m[3], m[4]) == (w, h, kh)
             assert np.array_equal(ru.reshape(-1, 3)[m[0]:m[0] + m[1]], r)
+
+
+def _meets(a, b, i, j, grow):
+    """Whether segment a-b meets the square [i - grow, i + 1 + grow] x [j - grow, j + 1 + grow]
+    (Liang-Barsky clipping: an independent test from the separating axes)."""
+    t0, t1 = 0.0, 1.0
+    d = b - a
+    for k, lo, hi in ((0, i - grow, i + 1 + grow), (1, j - grow, j + 1 + grow)):
+        if d[k] == 0:
+            if not lo <= a[k] <= hi:
+                return False
+            continue
+        u, v = sorted(((lo - a[k]) / d[k], (hi - a[k]) / d[k]))
+        t0, t1 = max(t0, u), min(t1, v)
+    return t0 <= t1
+
+
+@pytest.mark.parametrize("enabled", [True, False])
+def test_segment_cells_touch_the_cells_the_segments_meet(monkeypatch, enabled):
+    """Footprint boundary cells (compiled and numpy): every cell a segment meets with a margin
+    is marked, none is marked that the segment misses by more than the growth; both paths
+    mark the same cells; blocks stay apart."""
+    if enabled and native is None:
+        pytest.skip("the compiled packer loops were not built")
+    rng = np.random.default_rng(7)
+    W = np.array([9, 14, 5], np.int64)
+    H = np.array([11, 6, 5], np.int64)
+    st = W + 1
+    base = np.r_[0, np.cumsum((H + 2) * st)]
+    ns = 60
+    seg_chart = rng.integers(0, 3, ns)
+    A = rng.random((ns, 2)) * np.c_[W[seg_chart], H[seg_chart]]
+    B = rng.random((ns, 2)) * np.c_[W[seg_chart], H[seg_chart]]
+    B[:5] = A[:5]  # points
+    A[5:10, 1] = np.floor(A[5:10, 1])  # horizontal segments on a cell border
+    B[5:10, 1] = A[5:10, 1]
+    out = []
+    for flag in (enabled, False):
+        monkeypatch.setattr(compiled.LOOPS, "enabled", flag)
+        canvas = np.zeros(int(base[-1]), bool)
+        footprint.segment_cells(canvas, A, B, seg_chart, base, st, W, H, eps=1e-6)
+        out.append(canvas)
+    assert np.array_equal(out[0], out[1])
+    canvas = out[0]
+    for c in range(3):
+        block = canvas[base[c]:base[c + 1]].reshape(H[c] + 2, st[c])
+        assert not block[0].any() and not block[-1].any() and not block[:, -1].any()
+        for j in range(H[c]):
+            for i in range(W[c]):
+                segs = [(A[k], B[k]) for k in np.flatnonzero(seg_chart == c)]
+                inner = any(_meets(a, b, i, j, -1e-7) for a, b in segs)
+                outer = any(_meets(a, b, i, j, 2e-6) for a, b in segs)
+                assert not inner or block[j + 1, i], (c, i, j)
+                assert outer or not block[j + 1, i], (c, i, j)
+
+
+@needs_native
+def test_winding_fill_and_segment_cells_refuse_malformed_input():
+    rng = np.random.default_rng(3)
+    canvas = np.zeros(1000, np.uint8)
+    delta = rng.integers(-2, 3, 1000).astype(np.int32)
+    want = canvas.astype(bool) | (np.cumsum(delta) != 0)
+    native.winding_fill(canvas, delta)
+    assert np.array_equal(canvas.astype(bool), want)
+    with pytest.raises(ValueError):
+        native.winding_fill(np.zeros(10, np.uint8), np.zeros(9, np.int32))
+    one = [np.array([0, 30], np.int64), np.array([5], np.int64), np.array([4], np.int64), np.array([3], np.int64)]
+    A = np.array([[0.5, 0.5]])
+    with pytest.raises(ValueError):  # block past the canvas
+        native.segment_cells(np.zeros(20, np.uint8), A, A, np.array([0], np.int64), *one, 1e-6, 4.0)
+    with pytest.raises(ValueError):  # no such chart
+        native.segment_cells(np.zeros(30, np.uint8), A, A, np.array([1], np.int64), *one, 1e-6, 4.0)
+    with pytest.raises(ValueError):  # not finite
+        native.segment_cells(np.zeros(30, np.uint8), A, np.array([[np.nan, 1.0]]), np.array([0], np.int64), *one,
+                             1e-6, 4.0)

@@ -73,3 +73,38 @@ def test_coverage_and_report_equal_with_and_without_the_compiled_fills(monkeypat
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
     assert a[2] == b[2] and a[3] == b[3]
     assert a[2]["overlapping_pixels"] > 0
+
+
+def _proximity_by_loops(L, p, multi):
+    """Covered pixels with another chart, or a pixel of two, within Chebyshev distance p."""
+    R = L.shape[0]
+    count = 0
+    for j in range(R):
+        for i in range(R):
+            if L[j, i] < 0:
+                continue
+            w = L[max(j - p, 0):j + p + 1, max(i - p, 0):i + p + 1]
+            labels = set(w[w >= 0].tolist())
+            count += len(labels) > 1 or multi in labels
+    return count, int((L >= 0).sum())
+
+
+@pytest.mark.parametrize("dtype", [np.int16, np.int32])
+def test_compiled_proximity_equals_a_plain_loop(dtype):
+    """The padding test of the pixel report (compiled) against a window search per pixel:
+    random blocky label images with gaps, pixels of two charts, charts at the border."""
+    if fill.LOOPS.native is None:
+        pytest.skip("the compiled fills were not built")
+    rng = np.random.default_rng(11)
+    multi = int(np.iinfo(dtype).max)
+    for R, p in ((1, 0), (2, 3), (17, 0), (23, 1), (31, 2), (40, 4), (29, 7), (12, 20)):
+        for _ in range(3):
+            L = np.full((R, R), -1, dtype)
+            for _ in range(rng.integers(1, 8)):  # rectangles of random labels, some overlapping
+                j0, i0 = rng.integers(0, R, 2)
+                L[j0:j0 + rng.integers(1, R + 1), i0:i0 + rng.integers(1, R + 1)] = rng.integers(0, 5)
+            L[rng.random((R, R)) < 0.02] = multi
+            want = _proximity_by_loops(L, p, multi)
+            assert fill.LOOPS.native.proximity(L.reshape(-1), R, p, multi) == want
+    with pytest.raises(ValueError):
+        fill.LOOPS.native.proximity(np.zeros(10, np.int16), 3, 1, multi)

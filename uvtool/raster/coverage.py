@@ -24,6 +24,7 @@ import numpy as np
 
 from .spans import CHUNK as _CHUNK
 from .spans import ROWS
+from .fill import LOOPS as fill_loops
 from .fill import fill_labels, fill_set
 from .spans import line_range, span_pixels, span_runs, strip_range
 from .window import square_blocks
@@ -363,7 +364,9 @@ def atlas_pixel_report(UV, FUV, chart, resolution, padding):
         L = _bitmap(pixel_chunks(UV, FUV, R, chunk=REPORT_CHUNK, as_runs=True), R).view(np.int8) - 1
     L = L.reshape(R, R)
     overlapping = 0
-    if several:
+    if several and fill_loops.enabled:  # (the same count as the windows below, without their temporaries)
+        overlapping, covered_pixels = fill_loops.native.proximity(L, R, p, int(multi))
+    elif several:
         # over a (2p+1)^2 window: the largest label (a `multi` pixel the largest of all), and
         # the smallest with no chart counted as `multi` and `multi` as -1: they differ exactly
         # when two charts, or a pixel of two, lie in the window
@@ -375,7 +378,8 @@ def atlas_pixel_report(UV, FUV, chart, resolution, padding):
         for (a, b, H), (_, _, Lo) in zip(square_blocks(L, size, -1, "max"),
                                          square_blocks(L, size, multi, "min", view=low)):
             overlapping += int(np.count_nonzero((L[a:b] >= 0) & (H > Lo)))
-    covered_pixels = int(np.count_nonzero(L >= 0))
+    if not (several and fill_loops.enabled):
+        covered_pixels = int(np.count_nonzero(L >= 0))
     L = None  # freed before the centre bitmap
     used = np.zeros(len(UV), dtype=bool)  # (a mask: a sort of every corner costs more)
     used[FUV.ravel()] = True

@@ -823,11 +823,119 @@ done:
     return res;
 }
 
+/* segment_cells(canvas, A, B, seg_chart, base, st, W, H, eps, piece): the cells of boundary
+ * segments, as uvtool.atlas.pack.footprint.segment_cells (the same float64 operations in the
+ * same order: the same cells). canvas uint8 (written), A and B (s, 2) float64, seg_chart (s,),
+ * base (n + 1,), st, W, H (n,) int64. */
+static PyObject *segment_cells(PyObject *self, PyObject *args)
+{
+    PyObject *o[8];
+    double eps, piece;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOOOOOOdd", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6], &o[7], &eps, &piece))
+        return NULL;
+    Py_buffer b[8];
+    int got = 0;
+    PyObject *res = NULL;
+    for (; got < 8; got++)
+        if (PyObject_GetBuffer(o[got], &b[got], PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (got ? 0 : PyBUF_WRITABLE)) < 0)
+            goto done;
+    const Py_ssize_t ns = b[1].len / 16, n = b[5].len / 8;
+    if (b[0].itemsize != 1 || b[1].itemsize != 8 || b[2].itemsize != 8 || b[1].len != b[2].len || b[1].len % 16 ||
+        b[3].itemsize != 8 || b[3].len != ns * 8 || b[4].itemsize != 8 || b[4].len != (n + 1) * 8 ||
+        b[5].itemsize != 8 || b[6].itemsize != 8 || b[6].len != n * 8 || b[7].itemsize != 8 || b[7].len != n * 8 ||
+        !(piece > 0) || !(eps >= 0) || !(eps < 0.25)) {
+        PyErr_SetString(PyExc_ValueError, "segment_cells: canvas uint8, A, B (s, 2) float64, int64 charts and blocks");
+        goto done;
+    }
+    uint8_t *canvas = b[0].buf;
+    const double *A = b[1].buf, *B = b[2].buf;
+    const int64_t *sc = b[3].buf, *base = b[4].buf, *st = b[5].buf, *W = b[6].buf, *H = b[7].buf;
+    for (Py_ssize_t c = 0; c < n; c++)
+        if (W[c] < 0 || H[c] < 0 || st[c] < W[c] || base[c] < 0 || base[c] + (H[c] + 2) * st[c] > b[0].len) {
+            PyErr_SetString(PyExc_ValueError, "segment_cells: a block outside the canvas");
+            goto done;
+        }
+    for (Py_ssize_t k = 0; k < ns; k++) {
+        const int64_t c = sc[k];
+        const double ax = A[2 * k], ay = A[2 * k + 1], dx = B[2 * k] - ax, dy = B[2 * k + 1] - ay;
+        if (c < 0 || c >= n || !isfinite(ax) || !isfinite(ay) || !isfinite(dx) || !isfinite(dy) ||
+            fabs(dx) > 1e15 || fabs(dy) > 1e15) {
+            PyErr_SetString(PyExc_ValueError, "segment_cells: a segment of no chart or not finite");
+            goto done;
+        }
+        double mm = fabs(dx) > fabs(dy) ? fabs(dx) : fabs(dy), cn = ceil(mm / piece);
+        const int64_t npc = cn > 1 ? (int64_t)cn : 1;
+        for (int64_t q = 0; q < npc; q++) {
+            const double t0 = (double)q / (double)npc, t1 = (double)(q + 1) / (double)npc;
+            const double p0x = ax + dx * t0, p0y = ay + dy * t0, p1x = ax + dx * t1, p1y = ay + dy * t1;
+            const double lox = p0x < p1x ? p0x : p1x, hix = p0x < p1x ? p1x : p0x;
+            const double loy = p0y < p1y ? p0y : p1y, hiy = p0y < p1y ? p1y : p0y;
+            const int64_t i0 = (int64_t)ceil(lox - eps) - 1, i1 = (int64_t)floor(hix + eps);
+            const int64_t j0 = (int64_t)ceil(loy - eps) - 1, j1 = (int64_t)floor(hiy + eps);
+            const double nx = p0y - p1y, ny = p1x - p0x, rad = (0.5 + eps) * (fabs(nx) + fabs(ny));
+            for (int64_t j = j0 < 0 ? 0 : j0; j <= j1 && j < H[c]; j++) {
+                const double fj = (double)j;
+                if (!(fj - eps <= hiy && fj + 1.0 + eps >= loy))
+                    continue;
+                for (int64_t i = i0 < 0 ? 0 : i0; i <= i1 && i < W[c]; i++) {
+                    const double fi = (double)i, dist = nx * (fi + 0.5 - p0x) + ny * (fj + 0.5 - p0y);
+                    if (fi - eps <= hix && fi + 1.0 + eps >= lox && fabs(dist) <= rad)
+                        canvas[base[c] + (j + 1) * st[c] + i] = 1;
+                }
+            }
+        }
+    }
+    Py_INCREF(Py_None);
+    res = Py_None;
+done:
+    while (got > 0)
+        PyBuffer_Release(&b[--got]);
+    return res;
+}
+
+/* winding_fill(canvas, delta): canvas[i] |= (delta[0] + .. + delta[i] != 0), one pass (the
+ * footprints' winding numbers at cell centres from their row crossings; delta int32) */
+static PyObject *winding_fill(PyObject *self, PyObject *args)
+{
+    PyObject *co, *dlo;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OO", &co, &dlo))
+        return NULL;
+    Py_buffer cb, db;
+    if (PyObject_GetBuffer(co, &cb, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0)
+        return NULL;
+    if (PyObject_GetBuffer(dlo, &db, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+        PyBuffer_Release(&cb);
+        return NULL;
+    }
+    PyObject *res = NULL;
+    if (cb.itemsize != 1 || db.itemsize != 4 || db.len != 4 * cb.len)
+        PyErr_SetString(PyExc_ValueError, "winding_fill: canvas uint8 and delta int32 of one length");
+    else {
+        uint8_t *c = cb.buf;
+        const int32_t *d = db.buf;
+        uint32_t run = 0; /* (unsigned: wraps as numpy's int32 sum does, without undefined overflow) */
+        for (Py_ssize_t i = 0; i < cb.len; i++) {
+            run += (uint32_t)d[i];
+            c[i] |= run != 0;
+        }
+        Py_INCREF(Py_None);
+        res = Py_None;
+    }
+    PyBuffer_Release(&db);
+    PyBuffer_Release(&cb);
+    return res;
+}
+
 static PyMethodDef module_methods[] = {
     {"orientations", orientations, METH_VARARGS,
      "orientations(variants, R, kw) -> (runs, options, turns): every distinct quarter turn that fits, as int32 bytes"},
     {"footprint_runs", footprint_runs, METH_VARARGS,
      "footprint_runs(canvas, base, H, W, which, d) -> (cols, col_offsets, rows, row_offsets) as int64 bytes"},
+    {"segment_cells", segment_cells, METH_VARARGS,
+     "segment_cells(canvas, A, B, seg_chart, base, st, W, H, eps, piece): the cells boundary segments touch"},
+    {"winding_fill", winding_fill, METH_VARARGS, "winding_fill(canvas, delta): canvas |= cumsum(delta) != 0"},
     {NULL, NULL, 0, NULL},
 };
 

@@ -187,6 +187,8 @@ def _boundary_segments(F, n_vertices):
 #: near-ties of `_rect_angle` are rescored by projecting every hull vertex up to this many
 #: (vertex, angle) pairs
 _EXACT_TIES = 1 << 20
+#: hulls with at most this many (vertex, angle) pairs get every angle scored by projection
+_PROJECT_ALL = 1 << 13
 #: projections of the near-ties made this many at a time (a round 1000-vertex chart: 24 MB of
 #: temporaries at once before, 2 MB now; the same scores)
 _TIES_BLOCK = 1 << 17
@@ -216,12 +218,18 @@ def _rect_angle(P, square=False):
     t = -np.arctan2(e[:, 1], e[:, 0])  # rotating calipers: one side along a hull edge
     if square:  # the smallest square is not always at an edge angle: add a fine grid
         t = np.r_[t, np.linspace(0, np.pi / 2, 361)]
-    w, h = _rotated_extents(H, t)
-    score = np.maximum(w, h) if square else w * h
-    # the near-best ones again by projecting every hull vertex, so that ties fall as they did
-    # when every angle was scored that way (only these can win the rule below); not where
-    # that is the quadratic work avoided (a round chart: every angle is a near-tie)
-    near = np.flatnonzero(score <= score.min() * (1 + 1e-9))
+    if len(t) * len(H) <= _PROJECT_ALL:
+        # few hull vertices: every angle scored by projecting them all (the near-ties below
+        # get exactly these scores, the others cannot win: the same angle, less work)
+        near = np.arange(len(t))
+        score = np.empty(len(t))
+    else:
+        w, h = _rotated_extents(H, t)
+        score = np.maximum(w, h) if square else w * h
+        # the near-best ones again by projecting every hull vertex, so that ties fall as they
+        # did when every angle was scored that way (only these can win the rule below); not
+        # where that is the quadratic work avoided (a round chart: every angle is a near-tie)
+        near = np.flatnonzero(score <= score.min() * (1 + 1e-9))
     if len(near) * len(H) <= _EXACT_TIES:
         step = max(1, _TIES_BLOCK // len(H))  # (hull x angles) projections of a few MB at a time
         for b in range(0, len(near), step):
@@ -332,6 +340,65 @@ def rect_angles(V, voff, fast=False):
     for c in todo:
         angle[c] = _rect_angle(V[voff[c]:voff[c + 1]], square=(n == 1))
     return angle
+
+
+def segment_cells(canvas, A, B, seg_chart, base, st, W, H, eps=_EPS, piece=_PIECE):
+    """Mark the cells whose closed square, grown by `eps`, meets a boundary segment.
+
+    Each segment ``A -> B`` is cut into ``npc = max(ceil(max|B - A| / piece), 1)`` equal
+    pieces (ends ``A + (B - A) k / npc``); a piece meets the cell ``(i, j)`` (the square
+    ``[i, i + 1] x [j, j + 1]``) when their boxes overlap and the cell centre is within
+    ``(1/2 + eps)(|n_x| + |n_y|)`` of the piece's line along its normal ``n`` (the separating
+    axes of a segment and a square). The same float64 operations in the compiled loop
+    (``_packc.segment_cells``) and here: the same cells.
+
+    Parameters
+    ----------
+    canvas : (N,) bool, C-contiguous
+        Blocks of ``(H[c] + 2) x st[c]`` cells from ``base[c]``: cell ``(i, j)`` of chart ``c``
+        at ``base[c] + (j + 1) st[c] + i``; written in place.
+    A, B : (s, 2) float64
+        Segment ends in cell units (footprint-local).
+    seg_chart : (s,) int64
+    base : (n + 1,) int64; st, W, H : (n,) int64
+        Cells outside ``0 <= i < W[c]``, ``0 <= j < H[c]`` are left out (the footprints'
+        margins keep them from occurring; a guard, not a clip of real cells).
+    """
+    A = np.ascontiguousarray(A, dtype=np.float64).reshape(-1, 2)
+    B = np.ascontiguousarray(B, dtype=np.float64).reshape(-1, 2)
+    seg_chart = np.ascontiguousarray(seg_chart, dtype=np.int64)
+    if LOOPS.enabled:
+        LOOPS.native.segment_cells(canvas.view(np.uint8), A, B, seg_chart, *(np.ascontiguousarray(x, dtype=np.int64)
+                                                                            for x in (base, st, W, H)),
+                                   float(eps), float(piece))
+        return
+    D = B - A
+    npc = np.maximum(np.ceil(np.abs(D).max(axis=1, initial=0) / piece), 1).astype(np.int64)
+    for s0, s1 in entry_blocks(npc, TRIANGLE_BLOCK):
+        n = npc[s0:s1]
+        sid = np.repeat(np.arange(s0, s1), n)
+        k = np.arange(len(sid)) - np.repeat(np.cumsum(n) - n, n)
+        P0 = A[sid] + D[sid] * (k / npc[sid])[:, None]
+        P1 = A[sid] + D[sid] * ((k + 1) / npc[sid])[:, None]
+        lo, hi = np.minimum(P0, P1), np.maximum(P0, P1)
+        i0 = np.ceil(lo[:, 0] - eps).astype(np.int64) - 1
+        j0 = np.ceil(lo[:, 1] - eps).astype(np.int64) - 1
+        ni = np.floor(hi[:, 0] + eps).astype(np.int64) - i0 + 1
+        nj = np.floor(hi[:, 1] + eps).astype(np.int64) - j0 + 1
+        cnt = ni * nj  # candidate cells of each piece's box
+        pc = np.repeat(np.arange(len(sid)), cnt)
+        q = np.arange(len(pc)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        i = i0[pc] + q % ni[pc]
+        j = j0[pc] + q // ni[pc]
+        fi, fj = i.astype(np.float64), j.astype(np.float64)
+        a, b = P0[pc], P1[pc]
+        nx, ny = a[:, 1] - b[:, 1], b[:, 0] - a[:, 0]
+        dist = nx * (fi + 0.5 - a[:, 0]) + ny * (fj + 0.5 - a[:, 1])
+        ok = ((fi - eps <= hi[pc, 0]) & (fi + 1.0 + eps >= lo[pc, 0]) & (fj - eps <= hi[pc, 1])
+              & (fj + 1.0 + eps >= lo[pc, 1]) & (np.abs(dist) <= (0.5 + eps) * (np.abs(nx) + np.abs(ny))))
+        c = seg_chart[sid[pc]]
+        ok &= (i >= 0) & (i < W[c]) & (j >= 0) & (j < H[c])
+        canvas[base[c[ok]] + (j[ok] + 1) * st[c[ok]] + i[ok]] = True
 
 
 class Charts:
@@ -537,9 +604,14 @@ class Charts:
         st = W + 1  # one empty column closes every row, one empty row above and below
         base = np.r_[0, np.cumsum(np.where(sel, (H + 2) * st, 0))]
         canvas = np.zeros(int(base[-1]), dtype=bool)
-        blocks, A, B, seg_chart = self._pieces(q, sel)
-        for X, owner in blocks:
-            for t, j, a, b in sat_pixels(X, None, eps=_EPS, chunk=_CHUNK, as_runs=True):
+        ks = sel[self.seg_chart]
+        A, B, seg_chart = q[self.seg[ks, 0]], q[self.seg[ks, 1]], self.seg_chart[ks]
+        segment_cells(canvas, A, B, seg_chart, base, st, W, H)
+        kt = sel[self.tri_chart]
+        tri, tri_chart = self.tri[kt], self.tri_chart[kt]
+        for t0 in range(0, len(tri), TRIANGLE_BLOCK):
+            owner = tri_chart[t0:t0 + TRIANGLE_BLOCK]
+            for t, j, a, b in sat_pixels(q[tri[t0:t0 + TRIANGLE_BLOCK]], None, eps=_EPS, chunk=_CHUNK, as_runs=True):
                 c = owner[t]
                 fill_set(canvas, base[c] + (j + 1) * st[c] + a, np.maximum(b - a + 1, 0))
         # winding number at cell centres, by the signed crossings of the centre rows: each
@@ -566,7 +638,10 @@ class Charts:
                 i0 = np.clip(np.floor(xc + 0.5), 0, W[c]).astype(np.int64)  # first centre right of it
                 np.add.at(delta, base[c] + (jj + 1) * st[c] + i0,
                           np.where(bb[:, 1] > a[:, 1], -1, 1).astype(np.int32))
-            canvas |= np.cumsum(delta, out=delta) != 0
+            if LOOPS.enabled:
+                LOOPS.native.winding_fill(canvas.view(np.uint8), delta)
+            else:
+                canvas |= np.cumsum(delta, out=delta) != 0
         d = -(-r // g)
         runs = {}
         if LOOPS.enabled:  # (the same runs as the loop below)
