@@ -81,6 +81,23 @@ def test_grid_place_equals_the_numpy_search(monkeypatch, seed, kw, g):
 
 
 @needs_native
+def test_a_reset_grid_places_as_a_new_one():
+    """`Atlas.reset` between the placements of one search: each placement (other orders,
+    scales, key weights; some charts finding no room) equals the one on a new grid."""
+    ch = Charts(_charts(5, 40))
+    R, scratch = 160, {}
+    rng = np.random.default_rng(0)
+    for s in (9.0, 30.0, 13.0, 9.0):
+        fps = [ch.footprints(s, 2, 0, None, 1)]
+        for kw in (1.0, 0.0):
+            order = rng.permutation(ch.n)
+            h1, p1 = grid.place(order, fps, R, 1, kw, None, scratch)
+            h2, p2 = grid.place(order, fps, R, 1, kw)
+            assert h1 == h2 and np.array_equal(p1, p2), (s, kw)
+    assert list(scratch) == [R]
+
+
+@needs_native
 def test_compiled_placements_are_disjoint_and_inside():
     """The compiled search's placements, rasterized independently of it: no cell taken twice,
     none outside the square, and the reported height covers them all."""

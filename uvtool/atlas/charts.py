@@ -94,6 +94,10 @@ def disk_faces(Fl, V=None):
     return Fl if _one_simple_loop(E[counts == 1], k) else None
 
 
+#: boundaries of at most this many edges are walked in Python (a sparse graph costs 1 ms)
+WALK_MAX = 4096
+
+
 def _one_simple_loop(B, k):
     """Whether boundary edges B (b, 2) over k vertices form one loop through distinct vertices."""
     if len(B) == 0:
@@ -101,9 +105,22 @@ def _one_simple_loop(B, k):
     deg = np.bincount(B.ravel(), minlength=k)
     if np.any(deg[deg > 0] != 2):  # the boundary touches itself at a vertex
         return False
-    A = sp.coo_matrix((np.ones(len(B)), (B[:, 0], B[:, 1])), shape=(k, k))
-    _, lab = connected_components(A, directed=False)
-    return len(np.unique(lab[deg > 0])) == 1
+    if len(B) > WALK_MAX:
+        A = sp.coo_matrix((np.ones(len(B)), (B[:, 0], B[:, 1])), shape=(k, k))
+        _, lab = connected_components(A, directed=False)
+        return len(np.unique(lab[deg > 0])) == 1
+    # every boundary vertex ends two edges: walk from edge end to edge end around the loop of
+    # edge 0 (end e of edge e // 2; its vertex's other end `partner[e]`); one loop if it
+    # passes every edge
+    s = np.argsort(B.ravel(), kind="stable")
+    partner = np.empty(len(s), dtype=np.int64)
+    partner[s[0::2]], partner[s[1::2]] = s[1::2], s[0::2]
+    partner = partner.tolist()
+    e, steps = partner[1], 1
+    while e != 0:
+        e = partner[e ^ 1]
+        steps += 1
+    return steps == len(B)
 
 
 def triangle_chart(V, F):

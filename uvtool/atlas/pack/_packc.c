@@ -454,7 +454,32 @@ static PyObject *Atlas_get_top(Atlas *a, void *closure)
     return PyLong_FromLong(a->top);
 }
 
+/* reset(): the empty grid again, rewriting only the columns' entries below their sky (put
+ * changes no entry above a column's highest occupied row: the rest are as Atlas_init left
+ * them); cheaper than a new Atlas, whose tables are fresh pages to fault in. */
+static PyObject *Atlas_reset(Atlas *a, PyObject *noargs)
+{
+    (void)noargs;
+    const int R = a->R, K = a->K;
+    const size_t L = (size_t)R + 1;
+    for (int i = 0; i < R; i++) {
+        const int32_t s = a->sky[i];
+        if (s <= 0)
+            continue;
+        int32_t *no = a->nocc + (size_t)i * L, *nf = a->nfree + (size_t)i * L;
+        for (int32_t j = 0; j < s; j++) {
+            no[j] = R;
+            nf[j] = j;
+        }
+        memset(a->ffit + (size_t)i * K, 0, sizeof(int32_t) * (size_t)K);
+        a->sky[i] = 0;
+    }
+    a->top = 0;
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef Atlas_methods[] = {
+    {"reset", (PyCFunction)Atlas_reset, METH_NOARGS, "reset(): empty the grid (as a new Atlas of the same size)"},
     {"best", (PyCFunction)Atlas_best, METH_VARARGS,
      "best(runs, options) -> (orientation, x, y) of the lowest key, or None when nothing fits"},
     {"put", (PyCFunction)Atlas_put, METH_VARARGS, "put(runs, options, orientation, x, y): occupy a footprint"},
@@ -517,6 +542,15 @@ static int vec_push3(Vec *b, int64_t a, int64_t c, int64_t d)
     b->v[b->n++] = c;
     b->v[b->n++] = d;
     return 0;
+}
+
+/* eight cells at once (bool bytes: 0 or 1), for skipping empty and full stretches of a row */
+#define ONES8 0x0101010101010101ULL
+static inline uint64_t load8(const uint8_t *p)
+{
+    uint64_t v;
+    memcpy(&v, p, 8);
+    return v;
 }
 
 /* The h x w block B dilated by d (a (2d + 1)^2 square, within the block) into out, by rows:
@@ -628,9 +662,14 @@ static PyObject *footprint_runs(PyObject *self, PyObject *args)
         size_t nrun = 0;
         for (long j = 1; j < h - 1; j++) {
             const uint8_t *row = img + j * w, *below = row - w;
-            for (long i = 0; i < w - 1; i++)
-                if (row[i] && !below[i])
-                    colpos[i]++, nrun++;
+            for (long i = 0; i < w; i += 8) {
+                if (i + 8 <= w && !(load8(row + i) & ~load8(below + i)))
+                    continue; /* no run starts in these 8 columns (the common case inside a chart) */
+                for (long e = i + 8 < w ? i + 8 : w; i < e; i++)
+                    if (row[i] && !below[i])
+                        colpos[i]++, nrun++;
+                i -= 8;
+            }
         }
         if (vec_reserve(&C, 3 * nrun) < 0)
             goto nomem;
@@ -641,29 +680,45 @@ static PyObject *footprint_runs(PyObject *self, PyObject *args)
         }
         for (long j = 1; j < h - 1; j++) {
             const uint8_t *row = img + j * w, *below = row - w, *above = row + w;
-            for (long i = 0; i < w - 1; i++) {
-                if (!row[i])
-                    continue;
-                if (!below[i])
-                    colstart[i] = j;
-                if (!above[i]) {
-                    int64_t *o = C.v + 3 * colpos[i]++;
-                    o[0] = i, o[1] = colstart[i] - 1, o[2] = j - 1;
+            for (long i = 0; i < w; i += 8) {
+                if (i + 8 <= w) {
+                    const uint64_t r8 = load8(row + i);
+                    if (!(r8 & ~load8(below + i)) && !(r8 & ~load8(above + i)))
+                        continue; /* no run starts or ends here */
                 }
+                for (long e = i + 8 < w ? i + 8 : w; i < e; i++) {
+                    if (!row[i])
+                        continue;
+                    if (!below[i])
+                        colstart[i] = j;
+                    if (!above[i]) {
+                        int64_t *o = C.v + 3 * colpos[i]++;
+                        o[0] = i, o[1] = colstart[i] - 1, o[2] = j - 1;
+                    }
+                }
+                i -= 8;
             }
         }
         C.n += 3 * nrun;
-        for (long j = 1; j < h - 1; j++) /* horizontal runs */
+        for (long j = 1; j < h - 1; j++) { /* horizontal runs (the last column is empty: every run ends) */
+            const uint8_t *row = img + j * w;
             for (long i = 0; i < w - 1; i++) {
-                if (!img[j * w + i])
+                while (i + 8 <= w && !load8(row + i))
+                    i += 8;
+                if (i >= w - 1)
+                    break;
+                if (!row[i])
                     continue;
                 long e = i;
-                while (img[j * w + e + 1])
+                while (e + 9 <= w && load8(row + e + 1) == ONES8)
+                    e += 8;
+                while (row[e + 1])
                     e++;
                 if (vec_push3(&Rw, j - 1, i, e) < 0)
                     goto nomem;
                 i = e;
             }
+        }
         coff[q + 1] = (int64_t)(C.n / 3);
         roff[q + 1] = (int64_t)(Rw.n / 3);
     }

@@ -341,7 +341,7 @@ class Atlas:
             tab[flat] = np.minimum.accumulate(val) + shift
 
 
-def place(order, fps, R, g=1, kw=1.0, turned=None):
+def place(order, fps, R, g=1, kw=1.0, turned=None, scratch=None):
     """Place footprints, in `order`, each at its lowest top over orientations and offsets.
 
     The search runs on cells of ``g x g`` pixels: a footprint covers the cells its pixels
@@ -363,6 +363,9 @@ def place(order, fps, R, g=1, kw=1.0, turned=None):
     turned : dict or None
         Orientations of the charts by (chart, kw) and by (footprint, kw), kept across calls on
         the same `fps` (placements of other orders at the same scale).
+    scratch : dict or None
+        Compiled grids by size, reused (emptied) across the calls of one search: a new one
+        is tens of MB of fresh pages at 2048 (3.6 ms at 1028 cells a side).
 
     Returns
     -------
@@ -376,7 +379,13 @@ def place(order, fps, R, g=1, kw=1.0, turned=None):
     place = np.zeros((len(order), 4), dtype=np.int64)
     turned = {} if turned is None else turned
     native = LOOPS.enabled
-    atlas = LOOPS.native.Atlas(Rc) if native else Atlas(Rc)
+    if native and scratch is not None and Rc in scratch:
+        atlas = scratch[Rc]
+        atlas.reset()
+    else:
+        atlas = LOOPS.native.Atlas(Rc) if native else Atlas(Rc)
+        if native and scratch is not None:
+            scratch[Rc] = atlas
     dims0 = fps[0][0]
     total = float((dims0[:, 0] * dims0[:, 1]).sum())
     done = 0.0

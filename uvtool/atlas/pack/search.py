@@ -209,7 +209,7 @@ def pack_chart_arrays(charts, resolution=2048, padding=4, texels_per_unit=None, 
         fps = cache["fps"]
         key = (order.tobytes(), kw)
         if key not in memo:
-            memo[key] = grid.place(order, fps, R, gc, kw, cache["turned"])
+            memo[key] = grid.place(order, fps, R, gc, kw, cache["turned"], cache.setdefault("grids", {}))
         height, place = memo[key]
         return height, (s, [f[0] for f in fps], place)
 
