@@ -96,3 +96,48 @@ def test_disk_faces_fast_and_general_paths_agree():
     assert max(len(Fx) for Fx in bad) >= 256 > min(len(Fx) for Fx in bad)
     for Fx in bad:
         assert disk_faces(Fx) is None
+
+
+def test_boundary_loop_walk_equals_connected_components(monkeypatch):
+    """`_one_simple_loop` walks small boundaries: the same answer as the sparse graph's
+    connected components on random sets of loops (shuffled, either direction, a vertex of
+    degree 3), and the walk and the graph agree on the same input."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
+    from uvtool.atlas import charts
+
+    def by_graph(B, k):
+        deg = np.bincount(B.ravel(), minlength=k)
+        if np.any(deg[deg > 0] != 2):
+            return False
+        _, lab = connected_components(sp.coo_matrix((np.ones(len(B)), (B[:, 0], B[:, 1])), shape=(k, k)),
+                                      directed=False)
+        return len(np.unique(lab[deg > 0])) == 1
+
+    rng = np.random.default_rng(1)
+    seen = set()
+    for _ in range(600):
+        k = int(rng.integers(3, 40))
+        perm, pos, loops = rng.permutation(k), 0, []
+        for _ in range(int(rng.integers(1, 4))):
+            n = int(rng.integers(3, 8))
+            if pos + n > k:
+                break
+            v = perm[pos:pos + n]
+            pos += n
+            loops.append(np.c_[v, np.roll(v, -1)])
+        if not loops:
+            continue
+        B = np.concatenate(loops)[rng.permutation(sum(map(len, loops)))]
+        flip = rng.random(len(B)) < 0.5
+        B[flip] = B[flip][:, ::-1]
+        if rng.random() < 0.1:
+            B = np.r_[B, B[:1, ::-1]]
+        want = by_graph(B, k)
+        assert charts._one_simple_loop(B, k) == want
+        monkeypatch.setattr(charts, "WALK_MAX", 0)  # the sparse path of the same function
+        assert charts._one_simple_loop(B, k) == want
+        monkeypatch.undo()
+        seen.add(want)
+    assert seen == {True, False}
