@@ -180,3 +180,32 @@ def test_steep_edges_of_a_dense_terrain_are_noise_the_creases_of_a_dense_box_are
     w = weld_coincident(V)
     hard, noise = hard_and_noise(V, w[np.concatenate(Fs)])
     assert hard.sum() >= 12 * n and not noise.any()
+
+
+def test_small_face_sets_bisect_as_the_sparse_path(monkeypatch):
+    """`bisect` on adjacency lists (sets of at most SMALL_GRAPH faces) against scipy's
+    Dijkstra and components on the sparse submatrix: the same halves, seeds given or not,
+    quads kept whole or not, on grids (ties of equal paths everywhere), a cylinder and two
+    pieces that are not connected."""
+    from uvtool.atlas import segment
+
+    rng = np.random.default_rng(5)
+    cases = []
+    for V, F in (grid(9, 7), closed_cylinder(12), grid(4, 3)):
+        P, Vp, W = _pieces(V, F)
+        cases.append((W, quad_partners(Vp, P.F, P.glued, P.glued_edge), len(F)))
+    V1, F1 = grid(5, 4)
+    V2, F2 = grid(3, 3)
+    V, F = np.r_[V1, V2 + [5.0, 0, 0]], np.r_[F1, F2 + len(V1)]
+    P, Vp, W = _pieces(V, F)
+    cases.append((W, None, len(F)))
+    for W, partner, m in cases:
+        for trial in range(12):
+            faces = np.arange(m) if trial == 0 else np.sort(rng.choice(m, int(rng.integers(2, m + 1)), replace=False))
+            seeds = None if trial % 3 else rng.choice(len(faces), 2, replace=False)
+            for part in (None, partner):
+                monkeypatch.setattr(segment, "SMALL_GRAPH", 10 ** 6)
+                a = bisect(W, faces, seeds, part)
+                monkeypatch.setattr(segment, "SMALL_GRAPH", 0)
+                b = bisect(W, faces, seeds, part)
+                assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])

@@ -12,6 +12,9 @@ creases: a bisector between two far-apart seeds then runs along sharp (convex
 or concave) edges where there are any, and is short where there are not.
 """
 
+import heapq
+import math
+
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components, dijkstra
@@ -316,18 +319,25 @@ def bisect(W, faces, seeds=None, partner=None):
     a, b : int64 arrays
         Sorted face ids of the two halves (both non-empty).
     """
-    sub = W[faces][:, faces]
-    d0 = dijkstra(sub, directed=False, indices=0 if seeds is None else int(seeds[0]))
+    if len(faces) <= SMALL_GRAPH:
+        sub = _SmallGraph(W, faces)
+        paths = sub.dijkstra
+    else:
+        sub = W[faces][:, faces]
+
+        def paths(i):
+            return dijkstra(sub, directed=False, indices=i)
+    d0 = paths(0 if seeds is None else int(seeds[0]))
     reach = np.isfinite(d0)
     if not reach.all():  # not connected: split off the first face's component
         return faces[reach], faces[~reach]
     if seeds is None:
         s1 = int(np.argmax(np.where(np.isfinite(d0), d0, -1)))
-        d1 = dijkstra(sub, directed=False, indices=s1)
+        d1 = paths(s1)
         s2 = int(np.argmax(np.where(np.isfinite(d1), d1, -1)))
     else:
         s1, s2, d1 = int(seeds[0]), int(seeds[1]), d0
-    d2 = dijkstra(sub, directed=False, indices=s2)
+    d2 = paths(s2)
     side = d2 < d1
     if not side.any() or side.all():  # ties everywhere (e.g. two faces at zero distance)
         side = np.zeros(len(faces), dtype=bool)
@@ -357,9 +367,70 @@ def _whole_quads(sub, faces, side, partner, seeds):
     new[move[keep_seed]] = side[stay[keep_seed]]
     for half in (new, ~new):
         idx = np.flatnonzero(half)
-        if len(idx) == 0 or connected_components(sub[idx][:, idx], directed=False)[0] != 1:
+        if len(idx) == 0:
+            return side
+        if isinstance(sub, _SmallGraph):
+            if not sub.connected(half):
+                return side
+        elif connected_components(sub[idx][:, idx], directed=False)[0] != 1:
             return side
     return new
+
+
+#: face sets of at most this many faces are bisected on Python adjacency lists (`_SmallGraph`):
+#: a sparse submatrix and scipy's Dijkstra cost about 1 ms a split whatever the size
+SMALL_GRAPH = 200
+
+
+class _SmallGraph:
+    """The dual graph restricted to a few faces, as adjacency lists: `bisect`'s paths without
+    sparse slicing. Shortest distances are scipy's exactly: each is the least ``d[u] + w``
+    over its neighbours' final distances, whatever the order the nodes are settled in."""
+
+    def __init__(self, W, faces):
+        start, end = W.indptr[faces], W.indptr[faces + 1]
+        cnt = end - start
+        e = np.repeat(start - np.cumsum(cnt) + cnt, cnt) + np.arange(int(cnt.sum()))
+        cols = W.indices[e]
+        pos = np.minimum(np.searchsorted(faces, cols), len(faces) - 1)
+        ok = faces[pos] == cols
+        row = np.repeat(np.arange(len(faces)), cnt)[ok]
+        self.n = len(faces)
+        self.adj = [[] for _ in range(self.n)]
+        for a, b, w in zip(row.tolist(), pos[ok].tolist(), W.data[e][ok].tolist()):
+            if a != b:
+                self.adj[a].append((b, w))
+                self.adj[b].append((a, w))  # (undirected, as dijkstra(directed=False))
+
+    def dijkstra(self, source):
+        """(n,) float64 shortest distances from local node `source` (inf where unreachable)."""
+        dist = [math.inf] * self.n
+        dist[source] = 0.0
+        heap, done = [(0.0, source)], [False] * self.n
+        while heap:
+            d, u = heapq.heappop(heap)
+            if done[u]:
+                continue
+            done[u] = True
+            for v, w in self.adj[u]:
+                nd = d + w
+                if nd < dist[v]:
+                    dist[v] = nd
+                    heapq.heappush(heap, (nd, v))
+        return np.array(dist)
+
+    def connected(self, mask):
+        """Whether the nodes where `mask` (n,) bool holds are one connected set."""
+        keep = mask.tolist()
+        first = keep.index(True)
+        seen, stack = {first}, [first]
+        while stack:
+            u = stack.pop()
+            for v, _ in self.adj[u]:
+                if keep[v] and v not in seen:
+                    seen.add(v)
+                    stack.append(v)
+        return len(seen) == int(mask.sum())
 
 
 def quad_partners(V, F, glued, glued_edge, cos=None):

@@ -7,6 +7,8 @@ from ..geometry import assemble_scalar_stiffness, local_gradients
 from ..geometry.jacobian import triplets_to_csr
 from ..solvers import FixedSolver
 from ..solvers.cholesky import DENSE_MAX
+from ..topology import boundary_loops
+from .conformal import default_pins
 from .lscm import lscm
 
 
@@ -15,7 +17,8 @@ def arap(V, F, iterations=100, tol=1e-6, init=None, info=None):
 
     Local step: the rotation nearest to each face's Jacobian. Global step: the
     Poisson problem ``S u = sum_f A_f G_f R_f`` with the cotangent stiffness S,
-    factored once (one vertex pinned against translation). Starts from LSCM.
+    factored once (one vertex pinned against translation). Starts from LSCM (two far
+    boundary vertices pinned).
 
     Parameters
     ----------
@@ -34,7 +37,13 @@ def arap(V, F, iterations=100, tol=1e-6, init=None, info=None):
     """
     n = len(V)
     G, A = local_gradients(V, F)
-    UV = lscm(V, F) if init is None else np.array(init, dtype=np.float64)
+    if init is None:
+        # LSCM with its first pin choice only (its least-stretch pick of two is a second
+        # solve): a start, which the iterations below take to the same rigid map
+        loops = boundary_loops(F)
+        UV = lscm(V, F, *default_pins(V, loops[0])) if loops else lscm(V, F)
+    else:
+        UV = np.array(init, dtype=np.float64)
     tiny = n <= DENSE_MAX + 1  # (a small chart's matrices dense: sparse set-up would cost more than the solves)
     r, c, w = assemble_scalar_stiffness(G, A, F, n)
     if tiny:
