@@ -1,4 +1,4 @@
-"""Reading meshes through trimesh, keeping vertex order and count as in the file."""
+"""Reading meshes, keeping vertex order and count as in the file (PLY through trimesh)."""
 
 import os
 import warnings
@@ -11,6 +11,7 @@ from .formats import MESH_READERS, extension
 from .gltf import read_gltf_asset
 from .obj import read_obj, read_obj_asset
 from .off import read_off
+from .stl import read_stl
 
 
 @dataclass
@@ -87,9 +88,9 @@ def read_mesh(path, with_uv=False, asset=False):
 
     OBJ is parsed by `uvtool.io.obj` (trimesh splits OBJs per material, which
     reorders and duplicates vertices), OFF by `uvtool.io.off` (which holds the body to
-    the header's counts), glTF by `uvtool.io.gltf` (every mesh once, in world coordinates,
-    vertex data block after block as stored); the other formats go through trimesh with
-    ``process=False``.
+    the header's counts), STL by `uvtool.io.stl`, glTF by `uvtool.io.gltf` (every mesh
+    once, in world coordinates, vertex data block after block as stored); PLY goes through
+    trimesh with ``process=False``.
 
     Parameters
     ----------
@@ -121,6 +122,9 @@ def read_mesh(path, with_uv=False, asset=False):
         mesh = None
     elif file_type == "off":
         V, F = read_off(path)
+        mesh = None
+    elif file_type == "stl":
+        V, F = read_stl(path)
         mesh = None
     elif file_type in ("glb", "gltf"):
         V, F, gltf_uv, scene = read_gltf_asset(path)
