@@ -6,6 +6,10 @@ BIN    := $(VENV)/bin
 # test extras and the optional GPL solvers on top for the tests, so that every backend is tested
 RUNTIME := $(VENV)/.runtime
 TESTING := $(VENV)/.testing
+# the checkout on sys.path (a .pth line), as `setup.py develop` did: setuptools' default editable
+# install hooks every import through a finder that costs each uvtool process 20-30 ms at start
+# (setuptools calls the mode transitional: where it is gone, the default editable install)
+EDITABLE := --config-settings editable_mode=compat -e
 
 .PHONY: demo test bench clean
 
@@ -14,12 +18,13 @@ $(BIN)/python:
 
 $(RUNTIME): $(BIN)/python pyproject.toml setup.py uvtool/atlas/pack/_packc.c uvtool/raster/_fillc.c
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e .
+	$(BIN)/python -m pip install --quiet $(EDITABLE) . 2>/dev/null || $(BIN)/python -m pip install --quiet -e .
 	$(BIN)/python -m compileall -q uvtool  # as an installed package has them (PYTHONDONTWRITEBYTECODE may be set)
 	touch $(RUNTIME)
 
 $(TESTING): $(RUNTIME)
-	$(BIN)/python -m pip install --quiet -e '.[test,cholmod,cluster]'
+	$(BIN)/python -m pip install --quiet $(EDITABLE) '.[test,cholmod,cluster]' 2>/dev/null || \
+		$(BIN)/python -m pip install --quiet -e '.[test,cholmod,cluster]'
 	touch $(TESTING)
 
 demo: $(RUNTIME)
