@@ -237,6 +237,7 @@ def main():
     ap.add_argument("--markdown", action="store_true")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
+    head = machine_header(("xatlas", "trimesh"))  # (its load average: at the start)
     rows, results = [], []
     with tempfile.TemporaryDirectory() as tmp:
         script = os.path.join(tmp, "xatlas_script.py")
@@ -283,7 +284,6 @@ def main():
         ok = "error" not in res["uvtool"] and "error" not in res["xatlas"]
         row.append(fmt(res["uvtool"]["wall_s"] / res["xatlas"]["wall_s"], 2) if ok else "-")
         rows.append(row)
-    head = machine_header(("xatlas", "trimesh"))
     lines = ["## Assets: uvtool unwrap against a script calling xatlas (`benchmarks/assets.py`)", ""] + head + [""]
     lines.append("- command: `python benchmarks/" + " ".join([os.path.basename(sys.argv[0])] + sys.argv[1:]) + "`")
     lines.append("")
