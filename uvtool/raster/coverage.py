@@ -363,7 +363,7 @@ def atlas_pixel_report(UV, FUV, chart, resolution, padding):
     else:  # one chart: a coverage bitmap, then -1 none, 0 the chart
         L = _bitmap(pixel_chunks(UV, FUV, R, chunk=REPORT_CHUNK, as_runs=True), R).view(np.int8) - 1
     L = L.reshape(R, R)
-    overlapping = 0
+    overlapping, covered_pixels = 0, None
     if several and fill_loops.enabled:  # (the same count as the windows below, without their temporaries)
         overlapping, covered_pixels = fill_loops.native.proximity(L, R, p, int(multi))
     elif several:
@@ -378,7 +378,7 @@ def atlas_pixel_report(UV, FUV, chart, resolution, padding):
         for (a, b, H), (_, _, Lo) in zip(square_blocks(L, size, -1, "max"),
                                          square_blocks(L, size, multi, "min", view=low)):
             overlapping += int(np.count_nonzero((L[a:b] >= 0) & (H > Lo)))
-    if not (several and fill_loops.enabled):
+    if covered_pixels is None:
         covered_pixels = int(np.count_nonzero(L >= 0))
     L = None  # freed before the centre bitmap
     used = np.zeros(len(UV), dtype=bool)  # (a mask: a sort of every corner costs more)

@@ -342,6 +342,19 @@ def rect_angles(V, voff, fast=False):
     return angle
 
 
+def _piece_blocks(A, B, piece=_PIECE):
+    """Segments ``A -> B`` (s, 2) cut into ``max(ceil(max|B - A| / piece), 1)`` equal pieces,
+    about `TRIANGLE_BLOCK` pieces at a time: ``(sid, P0, P1)``, the segment of each piece and
+    its ends ``A + (B - A) k / npc`` (the order of operations `_packc.segment_cells` repeats)."""
+    npc = np.maximum(np.ceil(np.abs(B - A).max(axis=1, initial=0) / piece), 1).astype(np.int64)
+    for s0, s1 in entry_blocks(npc, TRIANGLE_BLOCK):
+        n = npc[s0:s1]
+        sid = np.repeat(np.arange(s0, s1), n)
+        k = np.arange(len(sid)) - np.repeat(np.cumsum(n) - n, n)
+        D = B[sid] - A[sid]
+        yield sid, A[sid] + D * (k / npc[sid])[:, None], A[sid] + D * ((k + 1) / npc[sid])[:, None]
+
+
 def segment_cells(canvas, A, B, seg_chart, base, st, W, H, eps=_EPS, piece=_PIECE):
     """Mark the cells whose closed square, grown by `eps`, meets a boundary segment.
 
@@ -372,14 +385,7 @@ def segment_cells(canvas, A, B, seg_chart, base, st, W, H, eps=_EPS, piece=_PIEC
                                                                             for x in (base, st, W, H)),
                                    float(eps), float(piece))
         return
-    D = B - A
-    npc = np.maximum(np.ceil(np.abs(D).max(axis=1, initial=0) / piece), 1).astype(np.int64)
-    for s0, s1 in entry_blocks(npc, TRIANGLE_BLOCK):
-        n = npc[s0:s1]
-        sid = np.repeat(np.arange(s0, s1), n)
-        k = np.arange(len(sid)) - np.repeat(np.cumsum(n) - n, n)
-        P0 = A[sid] + D[sid] * (k / npc[sid])[:, None]
-        P1 = A[sid] + D[sid] * ((k + 1) / npc[sid])[:, None]
+    for sid, P0, P1 in _piece_blocks(A, B, piece):
         lo, hi = np.minimum(P0, P1), np.maximum(P0, P1)
         i0 = np.ceil(lo[:, 0] - eps).astype(np.int64) - 1
         j0 = np.ceil(lo[:, 1] - eps).astype(np.int64) - 1
@@ -475,40 +481,15 @@ class Charts:
         W = np.floor(self.variants[v][2] * s + r + 0.5 + _EPS) + r + 1
         return (g * np.ceil(W / g)).astype(np.int64)
 
-    def _pieces(self, q, sel=None):
-        """Boundary pieces and full triangles of the charts `sel`, at coordinates `q` (N, 2).
-
-        Each boundary segment is split into pieces at most `_PIECE` long, as zero-area
-        triangles.
-
-        Returns
-        -------
-        blocks : iterator of (X (t, 3, 2) float64, owner (t,) int64)
-            The triangles to rasterize conservatively and the chart of each, about
-            `TRIANGLE_BLOCK` at a time (a soup's millions of pieces are never held at once)
-        A, B : (s, 2) float64 -- end points of the selected boundary segments
-        seg_chart : (s,) int64
-        """
-        ks = slice(None) if sel is None else sel[self.seg_chart]
-        kt = slice(None) if sel is None else sel[self.tri_chart]
-        seg, seg_chart = self.seg[ks], self.seg_chart[ks]
-        A, B = q[seg[:, 0]], q[seg[:, 1]]
-        npc = np.maximum(np.ceil(np.abs(B - A).max(axis=1, initial=0) / _PIECE), 1).astype(np.int64)
-        tri, tri_chart = self.tri[kt], self.tri_chart[kt]
-
-        def blocks():
-            for s0, s1 in entry_blocks(npc, TRIANGLE_BLOCK):
-                n = npc[s0:s1]
-                sid = np.repeat(np.arange(s0, s1), n)
-                k = np.arange(len(sid)) - np.repeat(np.cumsum(n) - n, n)
-                D = B[sid] - A[sid]
-                P0 = A[sid] + D * (k / npc[sid])[:, None]
-                P1 = A[sid] + D * ((k + 1) / npc[sid])[:, None]
-                yield np.stack([P0, P1, P1], axis=1), seg_chart[sid]
-            for t0 in range(0, len(tri), TRIANGLE_BLOCK):
-                yield q[tri[t0:t0 + TRIANGLE_BLOCK]], tri_chart[t0:t0 + TRIANGLE_BLOCK]
-
-        return blocks(), A, B, seg_chart
+    def _pieces(self, q):
+        """Boundary pieces (`_piece_blocks`, as zero-area triangles) and full triangles of every
+        chart at coordinates `q` (N, 2): ``(X (t, 3, 2) float64, owner (t,) int64)`` blocks of
+        about `TRIANGLE_BLOCK` triangles to rasterize conservatively (a soup's millions of
+        pieces are never held at once)."""
+        for sid, P0, P1 in _piece_blocks(q[self.seg[:, 0]], q[self.seg[:, 1]]):
+            yield np.stack([P0, P1, P1], axis=1), self.seg_chart[sid]
+        for t0 in range(0, len(self.tri), TRIANGLE_BLOCK):
+            yield q[self.tri[t0:t0 + TRIANGLE_BLOCK]], self.tri_chart[t0:t0 + TRIANGLE_BLOCK]
 
     def profiles(self, s, r, v=0):
         """Dilated footprint profiles of every chart at scale `s` (pixels per unit).
@@ -540,7 +521,7 @@ class Charts:
         """
         q = self.variants[v][1] * s + (r + 0.5)  # footprint-local pixel coordinates, first pixel r
         dims = self.dims(s, r, v)
-        blocks = self._pieces(q)[0]
+        blocks = self._pieces(q)
         ncol = np.r_[0, np.cumsum(dims[:, 0])]
         nrow = np.r_[0, np.cumsum(dims[:, 1])]
         cbot = np.full(ncol[-1], BIG)
