@@ -3,6 +3,7 @@
 import numpy as np
 import scipy.sparse as sp
 
+from ..compiled import Loops
 from ..geometry import assemble_scalar_stiffness, local_gradients
 from ..geometry.jacobian import triplets_to_csr
 from ..solvers import FixedSolver
@@ -10,6 +11,13 @@ from ..solvers.cholesky import DENSE_MAX
 from ..topology import boundary_loops
 from .conformal import default_pins
 from .lscm import lscm
+
+#: The compiled small-chart path (``_arapc.arap_small``, built from ``_arapc.c`` by setup.py): the
+#: same dense computation for charts of at most `COMPILED_MAX` vertices, without the numpy call
+#: overhead that dominates there (about 2 ms a chart); None where it was not built, and the
+#: numpy path below whenever it declines a chart (`Loops`).
+LOOPS = Loops("uvtool.param._arapc")
+COMPILED_MAX = 160
 
 
 def arap(V, F, iterations=100, tol=1e-6, init=None, info=None):
@@ -36,6 +44,14 @@ def arap(V, F, iterations=100, tol=1e-6, init=None, info=None):
     UV : (n, 2) float64
     """
     n = len(V)
+    if LOOPS.enabled and n <= COMPILED_MAX:
+        out = _compiled(V, F, iterations, tol, init)
+        if out is not None:
+            UV, energies = out
+            if info is not None:
+                info["iterations"] = len(energies)
+                info["energy"] = energies
+            return UV
     G, A = local_gradients(V, F)
     if init is None:
         # LSCM with its first pin choice only (its least-stretch pick of two is a second
@@ -91,3 +107,20 @@ def arap(V, F, iterations=100, tol=1e-6, init=None, info=None):
         info["iterations"] = len(energies)
         info["energy"] = energies
     return UV
+
+
+def _compiled(V, F, iterations, tol, init):
+    """`arap` by ``_arapc.arap_small``: (UV, energies), or None where it declines the chart (not
+    one simple boundary loop without a start, a system that is not positive definite)."""
+    V = np.ascontiguousarray(V, dtype=np.float64)
+    F = np.ascontiguousarray(F, dtype=np.int64)
+    if V.ndim != 2 or V.shape[1] != 3 or F.ndim != 2 or F.shape[1] != 3 or len(F) == 0:
+        return None
+    if init is not None:
+        init = np.ascontiguousarray(init, dtype=np.float64)
+        if init.shape != (len(V), 2):
+            return None
+    out = LOOPS.native.arap_small(V, F, int(iterations), float(tol), init)
+    if out is None:
+        return None
+    return np.frombuffer(out[0], dtype=np.float64).reshape(len(V), 2), out[1]

@@ -158,14 +158,32 @@ static long climb(const Atlas *a, const int32_t *ru, int na, int x, long y, int 
     }
 }
 
-static int cand_cmp(const void *p, const void *q)
+/* candidate order: bound on the key, then offset, then orientation (a strict total order) */
+static inline int cand_less(const Cand *a, const Cand *b)
 {
-    const Cand *a = p, *b = q;
     if (a->kb != b->kb)
-        return a->kb < b->kb ? -1 : 1;
+        return a->kb < b->kb;
     if (a->x != b->x)
-        return a->x < b->x ? -1 : 1;
-    return a->o < b->o ? -1 : (a->o > b->o);
+        return a->x < b->x;
+    return a->o < b->o;
+}
+
+/* restore the min-heap property below position i of the m candidates */
+static void sift_down(Cand *h, size_t m, size_t i)
+{
+    Cand c = h[i];
+    for (;;) {
+        size_t k = 2 * i + 1;
+        if (k >= m)
+            break;
+        if (k + 1 < m && cand_less(&h[k + 1], &h[k]))
+            k++;
+        if (!cand_less(&h[k], &c))
+            break;
+        h[i] = h[k];
+        i = k;
+    }
+    h[i] = c;
 }
 
 /* The winner over orientations `os` (n of them) and offsets x0[o]..x1[o] at stride st[o]; bound:
@@ -217,21 +235,27 @@ static int search(const Atlas *a, const int32_t *ru, const int32_t *meta, int n,
         if (cs[i].kb <= bound)
             cs[keep++] = cs[i];
     m = keep;
-    qsort(cs, m, sizeof(Cand), cand_cmp);
+    /* taken in that order from a heap: the search usually stops after a few of them, so a full
+     * sort would cost more than everything else */
+    for (size_t i = m / 2; i-- > 0;)
+        sift_down(cs, m, i);
     int found = 0;
-    for (size_t i = 0; i < m; i++) {
-        if (cs[i].kb > bound)
+    while (m > 0) {
+        const Cand c = cs[0];
+        cs[0] = cs[--m];
+        sift_down(cs, m, 0);
+        if (c.kb > bound)
             break;
-        const int32_t *mo = meta + 5 * cs[i].o;
-        long y = climb(a, ru + 3 * (size_t)mo[0], mo[1], cs[i].x, cs[i].y0, mo[3], mo[4], bound);
+        const int32_t *mo = meta + 5 * c.o;
+        long y = climb(a, ru + 3 * (size_t)mo[0], mo[1], c.x, c.y0, mo[3], mo[4], bound);
         if (y < 0)
             continue;
         long key = y + mo[4];
-        if (!found || key < bound || (key == bound && (cs[i].x < *bx || (cs[i].x == *bx && cs[i].o < *bo)))) {
+        if (!found || key < bound || (key == bound && (c.x < *bx || (c.x == *bx && c.o < *bo)))) {
             found = 1;
             bound = key;
-            *bo = cs[i].o;
-            *bx = cs[i].x;
+            *bo = c.o;
+            *bx = c.x;
             *by = y;
         }
     }
