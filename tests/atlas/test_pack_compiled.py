@@ -25,9 +25,10 @@ def test_compiled_loops_are_built_where_a_compiler_is():
     cc = (sysconfig.get_config_var("CC") or "cc").split()[0]
     if shutil.which(cc) is None:
         pytest.skip(f"no C compiler ({cc}) on this machine: the numpy loops are used")
+    from uvtool.param import arap
     from uvtool.raster import fill
 
-    assert native is not None and fill.LOOPS.native is not None
+    assert native is not None and fill.LOOPS.native is not None and arap.LOOPS.native is not None
 
 
 def _star(rng, n, scale, aspect):

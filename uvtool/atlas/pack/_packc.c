@@ -207,7 +207,8 @@ static int search(const Atlas *a, const int32_t *ru, const int32_t *meta, int n,
         const int na = mo[1], h = mo[3], kh = mo[4];
         for (int x = x0[o]; x <= x1[o]; x += st[o]) {
             long lb = 0, ys = 0;
-            for (int r = 0; r < na; r++) {
+            int r = 0;
+            for (; r < na; r++) {
                 const int c = x + rr[3 * r];
                 const long j0 = rr[3 * r + 1];
                 const long f = a->ffit[(size_t)c * K + a->lg[rr[3 * r + 2] - j0 + 1]] - j0;
@@ -216,7 +217,13 @@ static int search(const Atlas *a, const int32_t *ru, const int32_t *meta, int n,
                     lb = f;
                 if (s > ys)
                     ys = s;
+                /* past the bound: no candidate, and (a first fit is never above the sky: lb <= ys)
+                 * no better skyline key either */
+                if (lb + kh > bound)
+                    break;
             }
+            if (r < na)
+                continue;
             /* the skyline drop is free: a feasible key */
             if (ys + h <= R && ys + kh < bound)
                 bound = ys + kh;
