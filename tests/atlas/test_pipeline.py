@@ -269,7 +269,8 @@ def test_mixed_mesh_and_soup_and_small_parts():
         V = np.concatenate([V, P])
     at = build_atlas(V, F, resolution=2048, padding=4)
     m, px = _check_atlas(V, F, at)
-    torus_charts = len(segment(Vt, Ft).charts)
+    # (the torus's charts, and any cut for packing: `test_large_charts_cut_for_packing`)
+    torus_charts = len(segment(Vt, Ft).charts) + at.segmentation.stats["splits"].get("box", 0)
     assert m["charts"] == torus_charts + len(Fs) + len(parts)
     assert px["utilization"] > 0.2
 
@@ -406,3 +407,61 @@ def test_small_regions_at_hard_edges_flatten_in_bulk_like_the_general_path(make,
         _check_unfolded(a, b, V[bulk.pieces.vertex[a.verts]], rtol=1e-6, atol=1e-9)
     at = build_atlas(V, F, resolution=512, padding=2)
     _check_atlas(V, F, at, 512, 2)
+
+
+def _hexagons(k, rings=3):
+    """k flat regular hexagons side by side, each a Delaunay-triangulated disk (one chart each,
+    filling 3/4 of its least rectangle)."""
+    from scipy.spatial import Delaunay
+
+    Vs, Fs, n = [], [], 0
+    for i in range(k):
+        t = np.arange(6) * np.pi / 3 + 0.1 * i
+        rim = np.c_[np.cos(t), np.sin(t)]
+        pts = [np.zeros(2)] + [rim[j] * r / rings + (rim[(j + 1) % 6] - rim[j]) * r / rings * q / r
+                               for r in range(1, rings + 1) for j in range(6) for q in range(r)]
+        pts = np.array(pts)
+        Fs.append(Delaunay(pts).simplices + n)
+        Vs.append(np.c_[pts, np.zeros(len(pts))] + [3.0 * i, 0, 0])
+        n += len(pts)
+    return np.concatenate(Vs), np.concatenate(Fs).astype(np.int64)
+
+
+def test_large_charts_cut_for_packing(monkeypatch):
+    """Two hexagons leave a square atlas half empty; one of them cut in two packs much better.
+    The cut halves keep the map of their chart (no new distortion), the guarantees hold, and
+    without the cuts (`BOX_UTIL` 0) the two charts stay whole."""
+    from uvtool.atlas import pipeline
+
+    V, F = _hexagons(2)
+    at = build_atlas(V, F)
+    m, px = _check_atlas(V, F, at)
+    monkeypatch.setattr(pipeline, "BOX_UTIL", 0.0)
+    whole = build_atlas(V, F)
+    m0, px0 = _check_atlas(V, F, whole)
+    assert m0["charts"] == 2 and "box" not in whole.segmentation.stats["splits"]
+    assert m["charts"] == 2 + at.segmentation.stats["splits"]["box"] > 2
+    assert px["utilization"] > px0["utilization"] + 0.1
+    assert m["stretch_l2"] == pytest.approx(1.0, abs=1e-9)  # flat charts, cut: still isometric
+    # a single hexagon: nothing to gain, nothing cut
+    monkeypatch.setattr(pipeline, "BOX_UTIL", 0.72)
+    V1, F1 = _hexagons(1)
+    one = build_atlas(V1, F1)
+    assert len(one.segmentation.charts) == 1
+
+
+def test_cut_chart_keeps_the_map_of_its_halves():
+    """`cut_chart`: two disks whose faces partition the chart's, each vertex at its chart UV."""
+    from uvtool.atlas import pipeline
+
+    V, F = _hexagons(1, rings=4)
+    seg = segment(V, F)
+    assert len(seg.charts) == 1
+    cut = pipeline.cut_chart(seg.charts, 0, seg.cutter)
+    assert cut is not None and len(cut) == 2
+    ch = seg.charts[0]
+    assert np.array_equal(np.sort(np.concatenate([c.faces for c in cut])), np.sort(ch.faces))
+    pos = {int(v): ch.UV[i] for i, v in enumerate(ch.verts)}
+    for c in cut:
+        assert pipeline.disk_faces(c.F) is not None
+        np.testing.assert_array_equal(c.UV, np.array([pos[int(v)] for v in c.verts]))

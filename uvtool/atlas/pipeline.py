@@ -52,6 +52,20 @@ MIN_SHAPE_SPLIT = 4
 #: is small, and thin curved parts (chair legs, cables) would be cut into hundreds of pieces
 #: (971 charts on the shared chair without it, 841 of them shape splits)
 MIN_SHAPE_SHARE = 0.02
+#: Charts of more than this share of the mesh's area whose area is less than `MIN_BOX_FILL` of
+#: their least bounding rectangle's are cut in two (`box_candidates`, `cut_chart`) where the
+#: atlas then holds more (`build_atlas`): the few large charts of a low-poly model (a cloud's two
+#: sides, a block's faces unrolled together, a star) leave the space around them empty, since
+#: nothing large enough is left to fill it
+BOX_SHARE = 0.08
+MIN_BOX_FILL = 0.8
+#: ... tried when the packer's utilization is below `BOX_UTIL`, kept when it grows by `BOX_MIN_GAIN`
+#: (relative)
+BOX_UTIL = 0.72
+BOX_MIN_GAIN = 0.01
+#: ... when the candidates' empty rectangle area is more than this share of the chart area
+BOX_WASTE = 0.1
+BOX_TRIES = 2
 #: Charts of large pieces (segmented coarse-to-fine) with fewer faces are not split for
 #: stretch (only where a guarantee fails): on rough or noisy scans the stretch is in every
 #: small patch, and more charts would not lower it. The report counts them (``stretch_kept``).
@@ -369,6 +383,7 @@ class Segmentation:
     charts: ChartList
     pieces: object
     stats: dict = field(default_factory=dict)
+    cutter: object = None
 
 
 def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatten_options=None,
@@ -580,8 +595,119 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
         raise
     if own_pool:
         pool.close()
-    return Segmentation(charts=ChartList.concatenate([ChartList.of(charts), bulk]), pieces=pieces,
-                        stats={"splits": reasons})
+    charts = ChartList.concatenate([ChartList.of(charts), bulk])
+    return Segmentation(charts=charts, pieces=pieces, stats={"splits": reasons},
+                        cutter=_Cutter(Vp, W, partner, face_area, total_area, fine[pieces.labels]))
+
+
+class _Cutter:
+    """What `box_splits` needs of a segmentation to cut its charts further: the split-vertex
+    positions, the dual graph and quad partners (`bisect`), face areas, and which charts are of
+    pieces cut at hard edges (`fine`, per face: the others are scans)."""
+
+    def __init__(self, Vp, W, partner, face_area, total_area, fine):
+        self.Vp, self.W, self.partner, self.face_area, self.total_area = Vp, W, partner, face_area, total_area
+        self.fine = np.asarray(fine, dtype=bool)
+
+
+def _cut_for_packing(cs, seg, pack, base):
+    """`cs` and its packing with the large charts that fill their rectangles badly cut where the
+    atlas then holds more; else `cs` and `base`, its packing.
+
+    Only where those charts leave more than `BOX_WASTE` of the chart area empty in their
+    rectangles: the emptiest chart cut in two (`box_candidates`, `cut_chart`), kept if a coarse
+    packing (``pack(charts, estimate=True)``) holds `BOX_MIN_GAIN` more, at most `BOX_TRIES`
+    cuts tried; the result packed in full and kept only if it holds more than `base`. The cuts
+    are counted in ``seg.stats``."""
+    cuts, tried, est = 0, set(), None
+    start = cs
+    for _ in range(BOX_TRIES):
+        cand, waste = box_candidates(cs, seg.cutter)
+        if waste.sum() <= BOX_WASTE * seg.cutter.total_area / 2:
+            break
+        new = None
+        for c in cand.tolist():
+            first = int(cs.faces[cs.foff[c]])
+            if first not in tried:
+                tried.add(first)
+                new = cut_chart(cs, c, seg.cutter)
+                if new is not None:
+                    break
+        if new is None:
+            break
+        if est is None:
+            est = base[3].get("estimate")
+            est = pack(cs, estimate=True)[3]["utilization"] if est is None else est
+        u = pack(new, estimate=True)[3]["utilization"]
+        if u > est * (1 + BOX_MIN_GAIN):
+            cs, est, cuts = new, u, cuts + 1
+    if cuts:
+        full = pack(cs)
+        if full[3]["utilization"] > base[3]["utilization"]:
+            seg.stats.setdefault("splits", {})["box"] = cuts
+            return cs, full
+    seg.stats.setdefault("splits", {})["box"] = 0
+    return start, base
+
+
+def box_candidates(charts, cutter):
+    """Charts worth cutting for packing: more than `BOX_SHARE` of the area, at most `MIN_BOX_FILL`
+    of their least bounding rectangle filled; (chart indices, their empty rectangle area),
+    emptiest first."""
+    from .pack.footprint import rect_area
+
+    if cutter is None or cutter.total_area <= 0 or not len(charts):
+        return np.zeros(0, dtype=np.int64), np.zeros(0)
+    area = np.add.reduceat(cutter.face_area[charts.faces], charts.foff[:-1])
+    fine = cutter.fine[charts.faces[charts.foff[:-1]]]
+    big = np.flatnonzero((area > BOX_SHARE * cutter.total_area) & (np.diff(charts.foff) >= 4) & fine)
+    out, waste = [], []
+    for c in big.tolist():
+        ch = charts[c]
+        rect, a = rect_area(ch.UV), _uv_area(ch)
+        if rect > 0 and a < MIN_BOX_FILL * rect:
+            out.append(c)
+            waste.append(rect - a)
+    order = np.argsort(-np.asarray(waste), kind="stable")
+    return np.asarray(out, dtype=np.int64)[order], np.asarray(waste)[order]
+
+
+def cut_chart(charts, c, cutter):
+    """`charts` with chart c cut in two by `bisect` (each half keeping its part of the map: the
+    same texel density, no overlap, its stretch recomputed), or None where a half is not a disk."""
+    from .charts import chart_stretch
+
+    ch = charts[int(c)]
+    order = np.argsort(ch.faces, kind="stable")
+    faces = ch.faces[order]
+    parts = [_sub_chart(ch, order, faces, h, cutter.Vp, chart_stretch)
+             for h in bisect(cutter.W, faces, partner=cutter.partner)]
+    if any(p is None for p in parts):
+        return None
+    keep = np.ones(len(charts), dtype=bool)
+    keep[int(c)] = False
+    rest = ChartList.of([charts[int(k)] for k in np.flatnonzero(keep)])
+    return ChartList.concatenate([rest, ChartList.of(parts)])
+
+
+def _uv_area(ch):
+    return 0.5 * abs(signed_doublearea_2d(ch.UV, ch.F).sum())
+
+
+def _sub_chart(ch, order, faces, part, Vp, chart_stretch):
+    """The chart of the faces `part` (sorted, a subset of the sorted `faces` of `ch`, whose rows
+    in `ch` are `order`), with its part of the map; None when it is not a disk."""
+    rows = order[np.searchsorted(faces, part)]
+    Fl = ch.F[rows]
+    used = np.unique(Fl)
+    local = np.full(len(ch.verts), -1, dtype=np.int64)
+    local[used] = np.arange(len(used))
+    Fs = local[Fl]
+    if disk_faces(Fs) is None:
+        return None
+    UV = ch.UV[used]
+    V = Vp[ch.verts[used]]
+    return Chart(ch.faces[rows], ch.verts[used], Fs, UV, chart_stretch(V, Fs, UV))
 
 
 def compactness(UV, F):
@@ -762,15 +888,20 @@ def build_atlas(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, r
     release_memory()  # the segmentation's temporaries: not resident through packing and metrics
     if clock is not None:
         clock.lap("segment")
+    def pack(cs, estimate=False):
+        fchart = np.repeat(np.arange(len(cs)), np.diff(cs.foff))  # chart of each chart face
+        FUVc = cs.F + cs.voff[fchart, None]  # UV index of each chart-face corner
+        if not len(cs):
+            return fchart, FUVc, np.zeros((0, 2)), {}
+        return (fchart, FUVc) + pack_chart_arrays(ChartArrays(cs.UV, FUVc, cs.voff, cs.foff), resolution=resolution,
+                                                  padding=padding, texels_per_unit=texels_per_unit, estimate=estimate)
+
     cs = seg.charts
+    fchart, FUVc, UV, info = pack(cs)
+    if texels_per_unit is None and len(cs) and info["utilization"] < BOX_UTIL:
+        cs, (fchart, FUVc, UV, info) = _cut_for_packing(cs, seg, pack, (fchart, FUVc, UV, info))
+        seg.charts = cs
     n = len(cs)
-    fchart = np.repeat(np.arange(n), np.diff(cs.foff))  # chart of each chart face
-    FUVc = cs.F + cs.voff[fchart, None]  # UV index of each chart-face corner
-    if n:
-        UV, info = pack_chart_arrays(ChartArrays(cs.UV, FUVc, cs.voff, cs.foff), resolution=resolution,
-                                     padding=padding, texels_per_unit=texels_per_unit)
-    else:
-        UV, info = np.zeros((0, 2)), {}
     if clock is not None:
         clock.lap("pack")
     m = len(F)

@@ -136,7 +136,8 @@ def pack_charts(charts, resolution=2048, padding=4, texels_per_unit=None, *, bor
     return [UV[charts.voff[c]:charts.voff[c + 1]] for c in range(charts.n)], info
 
 
-def pack_chart_arrays(charts, resolution=2048, padding=4, texels_per_unit=None, *, border=0, strategy=None):
+def pack_chart_arrays(charts, resolution=2048, padding=4, texels_per_unit=None, *, border=0, strategy=None,
+                      estimate=False):
     """`pack_charts` over concatenated charts: no array per chart in or out (very many charts).
 
     Parameters
@@ -146,6 +147,11 @@ def pack_chart_arrays(charts, resolution=2048, padding=4, texels_per_unit=None, 
         concatenated, with offsets.
     resolution, padding, texels_per_unit, border, strategy
         As `pack_charts`.
+    estimate : bool
+        Only the scale search on coarse cells (grid strategy, at least 1024 pixels, no fixed
+        scale): returns ``(None, {"utilization": u})``, u the share a valid packing reaches
+        (the fine search reaches at least as much), in a fraction of the time: for comparing
+        segmentations. A full packing reports the same as ``info["estimate"]``.
 
     Returns
     -------
@@ -213,7 +219,7 @@ def pack_chart_arrays(charts, resolution=2048, padding=4, texels_per_unit=None, 
         height, place = memo[key]
         return height, (s, [f[0] for f in fps], place)
 
-    trials = 0
+    trials, coarse_u = 0, None
     if texels_per_unit is not None:
         s = float(texels_per_unit)
         if not (s > 0 and math.isfinite(s)):
@@ -257,6 +263,10 @@ def pack_chart_arrays(charts, resolution=2048, padding=4, texels_per_unit=None, 
             except ProcessingError:  # nothing fits on coarse cells: search on the fine ones alone
                 start = None
             cell["g"] = g
+            if start is not None:
+                coarse_u = float(ch.area.sum() * start * start / (R_user * R_user))
+                if estimate:
+                    return None, {"utilization": coarse_u}
         fill, max_trials, tol = _SEARCH[strategy]
         fine = None
         if start is not None:  # the coarse best stands unless a larger scale fits on fine cells
@@ -278,6 +288,8 @@ def pack_chart_arrays(charts, resolution=2048, padding=4, texels_per_unit=None, 
     s, dims, place = best
     UV, info = _finish(ch, s, r, R_user, dims, place, best_h, trials, shift)
     info["strategy"] = strategy
+    if coarse_u is not None:
+        info["estimate"] = coarse_u  # (what `estimate=True` returns for these charts)
     return UV, info
 
 
