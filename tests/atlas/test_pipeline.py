@@ -465,3 +465,6 @@ def test_cut_chart_keeps_the_map_of_its_halves():
     for c in cut:
         assert pipeline.disk_faces(c.F) is not None
         np.testing.assert_array_equal(c.UV, np.array([pos[int(v)] for v in c.verts]))
+    # a half over the stretch bound on its own: no cut (flat halves have stretch 1)
+    seg.cutter.max_stretch = 0.99
+    assert pipeline.cut_chart(seg.charts, 0, seg.cutter) is None

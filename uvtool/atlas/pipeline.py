@@ -597,17 +597,19 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
         pool.close()
     charts = ChartList.concatenate([ChartList.of(charts), bulk])
     return Segmentation(charts=charts, pieces=pieces, stats={"splits": reasons},
-                        cutter=_Cutter(Vp, W, partner, face_area, total_area, fine[pieces.labels]))
+                        cutter=_Cutter(Vp, W, partner, face_area, total_area, fine[pieces.labels], max_stretch))
 
 
 class _Cutter:
     """What `box_splits` needs of a segmentation to cut its charts further: the split-vertex
     positions, the dual graph and quad partners (`bisect`), face areas, and which charts are of
-    pieces cut at hard edges (`fine`, per face: the others are scans)."""
+    pieces cut at hard edges (`fine`, per face: the others are scans), and the stretch bound
+    every half must meet."""
 
-    def __init__(self, Vp, W, partner, face_area, total_area, fine):
+    def __init__(self, Vp, W, partner, face_area, total_area, fine, max_stretch):
         self.Vp, self.W, self.partner, self.face_area, self.total_area = Vp, W, partner, face_area, total_area
         self.fine = np.asarray(fine, dtype=bool)
+        self.max_stretch = max_stretch
 
 
 def _cut_for_packing(cs, seg, pack, base):
@@ -674,7 +676,8 @@ def box_candidates(charts, cutter):
 
 def cut_chart(charts, c, cutter):
     """`charts` with chart c cut in two by `bisect` (each half keeping its part of the map: the
-    same texel density, no overlap, its stretch recomputed), or None where a half is not a disk."""
+    same texel density, no overlap, its stretch recomputed), or None where a half is not a disk
+    or, on its own, over the stretch bound."""
     from .charts import chart_stretch
 
     ch = charts[int(c)]
@@ -682,7 +685,8 @@ def cut_chart(charts, c, cutter):
     faces = ch.faces[order]
     parts = [_sub_chart(ch, order, faces, h, cutter.Vp, chart_stretch)
              for h in bisect(cutter.W, faces, partner=cutter.partner)]
-    if any(p is None for p in parts):
+    # (a half's stretch, on its own area, can pass the bound its chart met as a whole)
+    if any(p is None or (len(p.faces) > 1 and not p.stretch <= cutter.max_stretch) for p in parts):
         return None
     keep = np.ones(len(charts), dtype=bool)
     keep[int(c)] = False
@@ -898,7 +902,7 @@ def build_atlas(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, r
 
     cs = seg.charts
     fchart, FUVc, UV, info = pack(cs)
-    if texels_per_unit is None and len(cs) and info["utilization"] < BOX_UTIL:
+    if texels_per_unit is None and max_charts is None and len(cs) and info["utilization"] < BOX_UTIL:
         cs, (fchart, FUVc, UV, info) = _cut_for_packing(cs, seg, pack, (fchart, FUVc, UV, info))
         seg.charts = cs
     n = len(cs)
