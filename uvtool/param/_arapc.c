@@ -75,6 +75,23 @@ static Py_ssize_t disk_loop(const int64_t *F, Py_ssize_t m, Py_ssize_t n, int64_
     return (v == s && len == nb) ? len : -1;
 }
 
+/* The position in loop (len vertices) of the first vertex farthest from vertex v (argmax). */
+static Py_ssize_t farthest(const double *V, const int64_t *loop, Py_ssize_t len, int64_t v)
+{
+    const double *P0 = V + 3 * v;
+    Py_ssize_t best_k = 0;
+    double best = -1.0;
+    for (Py_ssize_t k = 0; k < len; k++) {
+        const double *P = V + 3 * loop[k];
+        double dx = P[0] - P0[0], dy = P[1] - P0[1], dz = P[2] - P0[2], dist = sqrt(dx * dx + dy * dy + dz * dz);
+        if (dist > best) {
+            best = dist;
+            best_k = k;
+        }
+    }
+    return best_k;
+}
+
 /* Cholesky factor L (lower, row-major N x N, in place) of a symmetric positive definite matrix;
  * 0 when a pivot is not positive and finite. */
 static int cholesky(double *A, Py_ssize_t N)
@@ -323,32 +340,12 @@ static PyObject *arap_small(PyObject *self, PyObject *args)
         if (len < 0)
             goto fallback;
         /* default_pins: the loop vertex farthest from its first, then the one farthest from that */
-        const double *P0 = V + 3 * loop[0];
-        Py_ssize_t a = 0, b = 0;
-        double best = -1.0;
-        for (Py_ssize_t k = 0; k < len; k++) {
-            const double *P = V + 3 * loop[k];
-            double dx = P[0] - P0[0], dy = P[1] - P0[1], dz = P[2] - P0[2], dist = sqrt(dx * dx + dy * dy + dz * dz);
-            if (dist > best) {
-                best = dist;
-                a = k;
-            }
-        }
-        const double *Pa = V + 3 * loop[a];
-        best = -1.0;
-        for (Py_ssize_t k = 0; k < len; k++) {
-            const double *P = V + 3 * loop[k];
-            double dx = P[0] - Pa[0], dy = P[1] - Pa[1], dz = P[2] - Pa[2], dist = sqrt(dx * dx + dy * dy + dz * dz);
-            if (dist > best) {
-                best = dist;
-                b = k;
-            }
-        }
+        Py_ssize_t a = farthest(V, loop, len, loop[0]), b = farthest(V, loop, len, loop[a]);
         int64_t p = loop[a], q = loop[b];
         if (p == q)
             goto fallback;
-        const double *Pq = V + 3 * q;
-        double dx = Pq[0] - Pa[0], dy = Pq[1] - Pa[1], dz = Pq[2] - Pa[2], d = sqrt(dx * dx + dy * dy + dz * dz);
+        const double *Pp = V + 3 * p, *Pq = V + 3 * q;
+        double dx = Pq[0] - Pp[0], dy = Pq[1] - Pp[1], dz = Pq[2] - Pp[2], d = sqrt(dx * dx + dy * dy + dz * dz);
         if (!lscm(V, F, m, n, p, q, d > 0 ? d : 1.0, H, Hu, local, UV))
             goto fallback;
     }
