@@ -119,6 +119,8 @@ def test_a_broken_guarantee_is_refused_and_nothing_written(capfd, tmp_path, toru
 
     def stacked(charts, **kw):
         UV, info = real(charts, **kw)
+        if kw.get("estimate"):  # (a coarse estimate for the cuts for packing: no layout)
+            return UV, info
         a, b = slice(*charts.voff[0:2]), slice(*charts.voff[1:3])
         UV[b] = (UV[b] - UV[b].mean(axis=0) + UV[a].mean(axis=0)).clip(0, 1)  # chart 1 on top of chart 0
         return UV, info
