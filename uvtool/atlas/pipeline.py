@@ -596,8 +596,12 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
     if own_pool:
         pool.close()
     charts = ChartList.concatenate([ChartList.of(charts), bulk])
-    return Segmentation(charts=charts, pieces=pieces, stats={"splits": reasons},
-                        cutter=_Cutter(Vp, W, partner, face_area, total_area, fine[pieces.labels], max_stretch))
+    cutter = None
+    if len(charts):  # (kept only where a chart could be cut for packing: the dual graph is large)
+        fine_face = fine[pieces.labels]
+        if _large(charts, face_area, total_area, fine_face).any():
+            cutter = _Cutter(Vp, W, partner, face_area, total_area, fine_face, max_stretch)
+    return Segmentation(charts=charts, pieces=pieces, stats={"splits": reasons}, cutter=cutter)
 
 
 class _Cutter:
@@ -652,6 +656,12 @@ def _cut_for_packing(cs, seg, pack, base):
     return start, base
 
 
+def _large(charts, face_area, total_area, fine):
+    """The charts (n,) bool over `BOX_SHARE` of the area, of 4 faces or more, on `fine` faces."""
+    area = np.add.reduceat(face_area[charts.faces], charts.foff[:-1])
+    return (area > BOX_SHARE * total_area) & (np.diff(charts.foff) >= 4) & fine[charts.faces[charts.foff[:-1]]]
+
+
 def box_candidates(charts, cutter):
     """Charts worth cutting for packing: more than `BOX_SHARE` of the area, at most `MIN_BOX_FILL`
     of their least bounding rectangle filled; (chart indices, their empty rectangle area),
@@ -660,9 +670,7 @@ def box_candidates(charts, cutter):
 
     if cutter is None or cutter.total_area <= 0 or not len(charts):
         return np.zeros(0, dtype=np.int64), np.zeros(0)
-    area = np.add.reduceat(cutter.face_area[charts.faces], charts.foff[:-1])
-    fine = cutter.fine[charts.faces[charts.foff[:-1]]]
-    big = np.flatnonzero((area > BOX_SHARE * cutter.total_area) & (np.diff(charts.foff) >= 4) & fine)
+    big = np.flatnonzero(_large(charts, cutter.face_area, cutter.total_area, cutter.fine))
     out, waste = [], []
     for c in big.tolist():
         ch = charts[c]
@@ -905,6 +913,7 @@ def build_atlas(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, r
     if texels_per_unit is None and max_charts is None and len(cs) and info["utilization"] < BOX_UTIL:
         cs, (fchart, FUVc, UV, info) = _cut_for_packing(cs, seg, pack, (fchart, FUVc, UV, info))
         seg.charts = cs
+    seg.cutter = None  # (the dual graph: not resident through the metrics)
     n = len(cs)
     if clock is not None:
         clock.lap("pack")
