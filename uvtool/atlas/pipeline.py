@@ -627,6 +627,8 @@ def _cut_for_packing(cs, seg, pack, base):
     are counted in ``seg.stats``."""
     cuts, tried, est = 0, set(), None
     start = cs
+    if seg.cutter is None:  # (no chart large enough to be a candidate)
+        return cs, base
     for _ in range(BOX_TRIES):
         cand, waste = box_candidates(cs, seg.cutter)
         if waste.sum() <= BOX_WASTE * seg.cutter.total_area / 2:
