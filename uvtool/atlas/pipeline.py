@@ -22,7 +22,7 @@ from ..param import get_method
 from ..param.projection import nearly_planar
 from ..processes import cpu_share, forked_executor, kill_executor, release_memory
 from . import coarse as _coarse
-from .charts import disk_faces, flatten_chart, local_mesh, triangle_charts
+from .charts import chart_stretch, disk_faces, flatten_chart, local_mesh, triangle_charts
 from .coarse import COARSE_ABOVE, coarse_parts, interpolate_map, simplify
 from .preprocess import manifold_pieces, weld_coincident
 from .segment import (HARD_ANGLE, bisect, dual_graph, feature_regions, hard_pairs, noise_creases, pair_cosines,
@@ -605,7 +605,7 @@ def segment(V, F, method="arap", max_stretch=MAX_STRETCH, max_charts=None, flatt
 
 
 class _Cutter:
-    """What `box_splits` needs of a segmentation to cut its charts further: the split-vertex
+    """What `cut_chart` and `box_candidates` need of a segmentation to cut its charts further: the split-vertex
     positions, the dual graph and quad partners (`bisect`), face areas, and which charts are of
     pieces cut at hard edges (`fine`, per face: the others are scans), and the stretch bound
     every half must meet."""
@@ -625,10 +625,9 @@ def _cut_for_packing(cs, seg, pack, base):
     packing (``pack(charts, estimate=True)``) holds `BOX_MIN_GAIN` more, at most `BOX_TRIES`
     cuts tried; the result packed in full and kept only if it holds more than `base`. The cuts
     are counted in ``seg.stats``."""
-    cuts, tried, est = 0, set(), None
-    start = cs
     if seg.cutter is None:  # (no chart large enough to be a candidate)
         return cs, base
+    start, cuts, tried, est = cs, 0, set(), None
     for _ in range(BOX_TRIES):
         cand, waste = box_candidates(cs, seg.cutter)
         if waste.sum() <= BOX_WASTE * seg.cutter.total_area / 2:
@@ -649,13 +648,10 @@ def _cut_for_packing(cs, seg, pack, base):
         u = pack(new, estimate=True)[3]["utilization"]
         if u > est * (1 + BOX_MIN_GAIN):
             cs, est, cuts = new, u, cuts + 1
-    if cuts:
-        full = pack(cs)
-        if full[3]["utilization"] > base[3]["utilization"]:
-            seg.stats.setdefault("splits", {})["box"] = cuts
-            return cs, full
-    seg.stats.setdefault("splits", {})["box"] = 0
-    return start, base
+    full = pack(cs) if cuts else None
+    kept = full is not None and full[3]["utilization"] > base[3]["utilization"]
+    seg.stats.setdefault("splits", {})["box"] = cuts if kept else 0
+    return (cs, full) if kept else (start, base)
 
 
 def _large(charts, face_area, total_area, fine):
@@ -676,7 +672,7 @@ def box_candidates(charts, cutter):
     out, waste = [], []
     for c in big.tolist():
         ch = charts[c]
-        rect, a = rect_area(ch.UV), _uv_area(ch)
+        rect, a = rect_area(ch.UV), _uv_area(ch.UV, ch.F)
         if rect > 0 and a < MIN_BOX_FILL * rect:
             out.append(c)
             waste.append(rect - a)
@@ -688,12 +684,10 @@ def cut_chart(charts, c, cutter):
     """`charts` with chart c cut in two by `bisect` (each half keeping its part of the map: the
     same texel density, no overlap, its stretch recomputed), or None where a half is not a disk
     or, on its own, over the stretch bound."""
-    from .charts import chart_stretch
-
     ch = charts[int(c)]
     order = np.argsort(ch.faces, kind="stable")
     faces = ch.faces[order]
-    parts = [_sub_chart(ch, order, faces, h, cutter.Vp, chart_stretch)
+    parts = [_sub_chart(ch, order, faces, h, cutter.Vp)
              for h in bisect(cutter.W, faces, partner=cutter.partner)]
     # (a half's stretch, on its own area, can pass the bound its chart met as a whole)
     if any(p is None or (len(p.faces) > 1 and not p.stretch <= cutter.max_stretch) for p in parts):
@@ -704,11 +698,12 @@ def cut_chart(charts, c, cutter):
     return ChartList.concatenate([rest, ChartList.of(parts)])
 
 
-def _uv_area(ch):
-    return 0.5 * abs(signed_doublearea_2d(ch.UV, ch.F).sum())
+def _uv_area(UV, F):
+    """Area of a chart's map (either winding)."""
+    return 0.5 * abs(signed_doublearea_2d(UV, F).sum())
 
 
-def _sub_chart(ch, order, faces, part, Vp, chart_stretch):
+def _sub_chart(ch, order, faces, part, Vp):
     """The chart of the faces `part` (sorted, a subset of the sorted `faces` of `ch`, whose rows
     in `ch` are `order`), with its part of the map; None when it is not a disk."""
     rows = order[np.searchsorted(faces, part)]
@@ -729,7 +724,7 @@ def compactness(UV, F):
     from ..geometry.hull import convex_hull_2d
     from ..geometry.hull import polygon_area
 
-    area = 0.5 * abs(signed_doublearea_2d(UV, F).sum())
+    area = _uv_area(UV, F)
     try:
         hull = polygon_area(UV[convex_hull_2d(UV)])
     except ValueError:  # no area

@@ -250,10 +250,12 @@ def _rect_angle(P, square=False):
 def rect_area(P):
     """Area of the least bounding rectangle of the points P (k, 2), at any rotation (as the
     packer turns a chart: `_rect_angle`); 0 for fewer than three points or collinear ones."""
+    if len(P) < 3:
+        return 0.0
     t = _rect_angle(P)
     c, s = math.cos(t), math.sin(t)
     x, y = P[:, 0] * c - P[:, 1] * s, P[:, 0] * s + P[:, 1] * c
-    return float(np.ptp(x) * np.ptp(y)) if len(P) >= 3 else 0.0
+    return float(np.ptp(x) * np.ptp(y))
 
 
 def _rotated_extents(H, t):
